@@ -1,0 +1,232 @@
+"""Planar (1D) spin-orbit dynamics: direct integration from aphelion to aphelion.
+
+The equation (PHYSICS.md, planar model), in the mean anomaly M = n t and with
+w = omega / n:
+
+    dtheta/dM = w,    dw/dM = -(3/2) sigma (a/r)^3 sin 2(theta - f)
+
+is integrated in the eccentric anomaly E (dM = (r/a) dE), which needs no Kepler
+solve and spreads the perihelion passage over |E| <~ sqrt(2(1-e)/e):
+
+    dtheta/dE = w rho,    dw/dE = -(3/2) sigma sin 2(theta - f) / rho^2,   rho = 1 - e cos E.
+
+Orbit k (k = 0, 1, ...) runs from the aphelion E = (2k-1) pi (t = -T/2 + kT)
+through the perihelion E = 2k pi to the aphelion E = (2k+1) pi.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from . import kepler
+from .body import HY51, Body, check_finite, check_n_orbits
+from .integrate import STATUS_OK, make_dop853, status_message
+
+__all__ = ["aphelion_section", "orbit_dense", "planar_rhs", "integrate_stops",
+           "one_orbit", "DEFAULT_RTOL", "DEFAULT_ATOL"]
+
+#: Default tolerances: over one orbit with |omega| <= 2000 n they keep omega within
+#: 1e-7 n and theta within 1e-6 rad of a 1e-15 Taylor reference (tests/test_planar.py).
+DEFAULT_RTOL = 1e-12
+DEFAULT_ATOL = 1e-12
+_MAX_STEPS_PER_ORBIT = 2_000_000
+
+
+@njit(cache=True, nogil=True)
+def planar_rhs(E, y, p, dy):
+    """Right-hand side in the eccentric anomaly.
+
+    Parameters
+    ----------
+    E : float
+        Eccentric anomaly, rad.
+    y : ndarray, shape (2,)
+        (theta [rad], w = omega/n).
+    p : ndarray, shape (3,)
+        (e, sigma, sqrt(1 - e^2)).
+    dy : ndarray, shape (2,)
+        Output: (dtheta/dE, dw/dE).
+
+    Notes
+    -----
+    With x = cos E - e and s = sqrt(1-e^2) sin E (so rho cos f = x, rho sin f = s),
+    rho^2 sin 2(theta - f) = sin 2theta (x^2 - s^2) - cos 2theta (2 x s); no atan2 is needed.
+    """
+    e = p[0]
+    cE = math.cos(E)
+    sE = math.sin(E)
+    rho = 1.0 - e * cE
+    x = cE - e
+    s = p[2] * sE
+    th2 = 2.0 * y[0]
+    s2t = math.sin(th2)
+    c2t = math.cos(th2)
+    r2 = rho * rho
+    dy[0] = y[1] * rho
+    dy[1] = -1.5 * p[1] * (s2t * (x * x - s * s) - c2t * (2.0 * x * s)) / (r2 * r2)
+
+
+_dop853_planar = make_dop853(planar_rhs)
+
+
+@njit(cache=True, nogil=True)
+def integrate_stops(theta0, w0, E0, E_stops, p, rtol, atol, max_steps, out):
+    """Integrate the planar equation from (theta0, w0) at E0 and record at each stop.
+
+    Parameters
+    ----------
+    theta0, w0 : float
+        Initial angle (rad) and spin (units of n).
+    E0 : float
+        Initial eccentric anomaly (rad).
+    E_stops : ndarray, shape (m,)
+        Increasing eccentric anomalies > E0.
+    p : ndarray, shape (3,)
+        (e, sigma, sqrt(1 - e^2)).
+    rtol, atol : float
+        Tolerances.
+    max_steps : int
+        Step budget.
+    out : ndarray, shape (m, 2)
+        (theta unwrapped, w) at the stops.
+
+    Returns
+    -------
+    status, n_done, n_steps : int
+    """
+    y0 = np.empty(2)
+    y0[0] = theta0
+    y0[1] = w0
+    wrap = np.zeros(2)
+    wrap[0] = 2.0 * math.pi
+    status, done, steps, h = _dop853_planar(E0, y0, E_stops, p, rtol, atol, wrap,
+                                    0.0, max_steps, out)
+    return status, done, steps
+
+
+@njit(cache=True, nogil=True)
+def one_orbit(theta0, w0, p, rtol, atol, max_steps):
+    """One orbit aphelion to aphelion: (theta(T/2), w(T/2), status) from theta0, w0 at -T/2."""
+    stops = np.empty(1)
+    stops[0] = math.pi
+    out = np.empty((1, 2))
+    status, done, steps = integrate_stops(theta0, w0, -math.pi, stops, p, rtol, atol,
+                                          max_steps, out)
+    return out[0, 0], out[0, 1], status
+
+
+def _kernel_params(body):
+    return np.array([body.e, body.sigma, math.sqrt(1.0 - body.e ** 2)])
+
+
+def _check_tol(rtol, atol):
+    rtol = check_finite("rtol", rtol)
+    atol = check_finite("atol", atol)
+    if not 1e-16 <= rtol <= 1e-3:
+        raise ValueError(f"rtol must be in [1e-16, 1e-3], got {rtol!r}")
+    if not 0.0 <= atol <= 1e-3:
+        raise ValueError(f"atol must be in [0, 1e-3], got {atol!r}")
+    return rtol, atol
+
+
+def _check_body(body):
+    if not isinstance(body, Body):
+        raise ValueError(f"body must be a hy51lib.Body, got {type(body).__name__}")
+    return body
+
+
+def _run(theta0, omega0, E_stops, body, rtol, atol):
+    p = _kernel_params(body)
+    out = np.empty((E_stops.size, 2))
+    max_steps = _MAX_STEPS_PER_ORBIT * max(1, int(math.ceil((E_stops[-1] + math.pi) / (2 * math.pi))))
+    status, done, steps = integrate_stops(theta0, omega0, -math.pi, E_stops, p, rtol, atol,
+                                          max_steps, out)
+    if status != STATUS_OK:
+        raise RuntimeError(f"planar integration failed after {done} stops: {status_message(status)}")
+    return out
+
+
+def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=DEFAULT_RTOL,
+                     atol=DEFAULT_ATOL, perihelia=False):
+    """States at successive aphelia (and perihelia) by direct integration.
+
+    Parameters
+    ----------
+    theta0 : float
+        Angle of the long (A) axis from the line of apsides at the first aphelion
+        (t = -T/2), rad.
+    omega0 : float
+        Spin rate at the first aphelion, in units of the mean motion n.
+    n_orbits : int
+        Number of orbits, >= 0.
+    body : Body
+        Orbit and shape (e, sigma); the period only sets the time unit.
+    rtol, atol : float
+        Local error tolerances of the integrator.
+    perihelia : bool
+        Also return the states at the ``n_orbits`` perihelia.
+
+    Returns
+    -------
+    theta : ndarray, shape (n_orbits + 1,)
+        Unwrapped angle at the aphelia t = -T/2 + kT, rad.
+    omega : ndarray, shape (n_orbits + 1,)
+        Spin at the aphelia, units of n.
+    theta_peri, omega_peri : ndarray, shape (n_orbits,)
+        Only with ``perihelia=True``: the same at the perihelia t = kT.
+    """
+    theta0 = check_finite("theta0", theta0)
+    omega0 = check_finite("omega0", omega0)
+    n_orbits = check_n_orbits(n_orbits)
+    body = _check_body(body)
+    rtol, atol = _check_tol(rtol, atol)
+    if n_orbits == 0:
+        th, om = np.array([theta0]), np.array([omega0])
+        return (th, om, np.empty(0), np.empty(0)) if perihelia else (th, om)
+    k = np.arange(n_orbits)
+    if perihelia:
+        stops = np.empty(2 * n_orbits)
+        stops[0::2] = 2.0 * math.pi * k
+        stops[1::2] = 2.0 * math.pi * k + math.pi
+    else:
+        stops = 2.0 * math.pi * k + math.pi
+    out = _run(theta0, omega0, stops, body, rtol, atol)
+    if perihelia:
+        theta = np.concatenate(([theta0], out[1::2, 0]))
+        omega = np.concatenate(([omega0], out[1::2, 1]))
+        return theta, omega, out[0::2, 0].copy(), out[0::2, 1].copy()
+    return np.concatenate(([theta0], out[:, 0])), np.concatenate(([omega0], out[:, 1]))
+
+
+def orbit_dense(theta0, omega0, t, body=HY51, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+    """theta and omega at chosen times within and after the first orbit, for plots.
+
+    Parameters
+    ----------
+    theta0, omega0 : float
+        State at the aphelion t = -T/2 (rad, units of n).
+    t : array_like, shape (m,)
+        Increasing times in days, all > -T/2 (perihelion at t = 0).  Sample densely
+        near t = 0 to see the perihelion burst.
+    body : Body
+    rtol, atol : float
+
+    Returns
+    -------
+    theta : ndarray, shape (m,)
+        rad, unwrapped.
+    omega : ndarray, shape (m,)
+        Units of n.
+    """
+    theta0 = check_finite("theta0", theta0)
+    omega0 = check_finite("omega0", omega0)
+    body = _check_body(body)
+    rtol, atol = _check_tol(rtol, atol)
+    t = np.asarray(t, dtype=np.float64)
+    if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
+        raise ValueError("t must be a non-empty 1-D array of finite times (days)")
+    if t[0] <= -body.T / 2 or np.any(np.diff(t) <= 0):
+        raise ValueError(f"t must be increasing and > -T/2 = {-body.T / 2!r} days")
+    E = kepler.time_to_E(t, body)
+    out = _run(theta0, omega0, E, body, rtol, atol)
+    return out[:, 0].copy(), out[:, 1].copy()

@@ -1,0 +1,151 @@
+"""Running many independent tasks: per-trial seeds, executors, checkpoints, progress.
+
+* Seeds: trial ``i`` of a run with master seed ``s`` draws from
+  ``numpy.random.SeedSequence(s, spawn_key=(i,))`` (identical to the i-th child of
+  ``SeedSequence(s).spawn(N)``), so a trial's random numbers depend on (s, i) only,
+  never on the number of workers or the order of execution.
+* Executors: by default an in-process thread pool on all cores (the kernels are
+  compiled with ``nogil=True``, so threads run truly in parallel and nothing is
+  pickled); any ``concurrent.futures.Executor`` can be passed instead, e.g. a
+  ``ProcessPoolExecutor`` or Dask's ``distributed.Client(...).get_executor()``, so a
+  cluster runs exactly the same code.
+* Checkpoints: tasks are grouped in batches; each finished batch is written
+  atomically to the checkpoint folder (named by a hash of the job), so a killed run
+  restarted with the same arguments loses and repeats no finished batch.
+"""
+from __future__ import annotations
+
+import math
+import os
+import pickle
+from concurrent.futures import Executor, ThreadPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+from .store import atomic_write_bytes, stable_hash
+
+__all__ = ["trial_seed_sequence", "trial_rng", "default_workers", "run_tasks"]
+
+
+def trial_seed_sequence(master_seed, i):
+    """The SeedSequence of trial ``i`` (int >= 0) under ``master_seed`` (int >= 0)."""
+    if int(master_seed) < 0 or int(i) < 0:
+        raise ValueError("master_seed and the trial index must be integers >= 0")
+    return np.random.SeedSequence(int(master_seed), spawn_key=(int(i),))
+
+
+def trial_rng(master_seed, i):
+    """A ``numpy.random.Generator`` (PCG64) for trial ``i`` under ``master_seed``."""
+    return np.random.default_rng(trial_seed_sequence(master_seed, i))
+
+
+def default_workers():
+    """Cores available to this process (respects CPU affinity)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - non-Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _run_batch(fn, batch):
+    return [fn(t) for t in batch]
+
+
+def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
+              checkpoint_dir=None, job_key=None, batch_size=None, desc=None,
+              progress=True):
+    """Apply ``fn`` to every task, in parallel, with checkpoints and a progress bar.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(task) -> result``.  Results must be small and picklable (no histories,
+        no solver objects).  Must be a module-level function when ``executor`` is a
+        process pool or Dask.
+    tasks : sequence
+        The inputs, one per task.
+    executor : concurrent.futures.Executor, optional
+        Where batches run.  Default: a thread pool of ``n_workers`` threads.
+    n_workers : int, optional
+        Threads of the default pool (default: all cores).  Also sets the default
+        batch size.
+    checkpoint_dir : path, optional
+        Folder for finished batches.  The job's subfolder is named by a hash of
+        ``job_key`` (which must capture every input that changes the results),
+        ``fn``'s qualified name, the number of tasks and the batch size.
+    job_key : object, optional
+        Hashable description of the job (see ``store.stable_hash``); required with
+        ``checkpoint_dir``.
+    batch_size : int, optional
+        Tasks per batch (default: about 8 batches per worker).
+    desc : str, optional
+        Progress-bar label.
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    list
+        ``[fn(t) for t in tasks]``, in task order.
+    """
+    tasks = list(tasks)
+    n = len(tasks)
+    if n == 0:
+        return []
+    workers = int(n_workers) if n_workers else default_workers()
+    if workers < 1:
+        raise ValueError(f"n_workers must be >= 1, got {n_workers!r}")
+    if batch_size is None:
+        batch_size = max(1, math.ceil(n / (8 * workers)))
+    batch_size = int(batch_size)
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size!r}")
+    bounds = [(b, min(b + batch_size, n)) for b in range(0, n, batch_size)]
+    results = [None] * n
+    done = set()
+    ckdir = None
+    if checkpoint_dir is not None:
+        if job_key is None:
+            raise ValueError("job_key is required with checkpoint_dir")
+        name = getattr(fn, "__qualname__", repr(fn))
+        ckdir = Path(checkpoint_dir) / stable_hash(
+            {"job": job_key, "fn": f"{getattr(fn, '__module__', '')}.{name}", "n": n,
+             "batch_size": batch_size})
+        ckdir.mkdir(parents=True, exist_ok=True)
+        for bi, (lo, hi) in enumerate(bounds):
+            f = ckdir / f"batch-{bi:06d}.pkl"
+            if f.exists():
+                try:
+                    vals = pickle.loads(f.read_bytes())
+                except Exception:
+                    continue  # unreadable: redo this batch
+                if len(vals) == hi - lo:
+                    results[lo:hi] = vals
+                    done.add(bi)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=n, desc=desc, initial=sum(bounds[b][1] - bounds[b][0] for b in done))
+    own = executor is None
+    ex = ThreadPoolExecutor(max_workers=workers) if own else executor
+    try:
+        futures = {}
+        for bi, (lo, hi) in enumerate(bounds):
+            if bi not in done:
+                futures[ex.submit(_run_batch, fn, tasks[lo:hi])] = bi
+        for fut in as_completed(futures):
+            bi = futures[fut]
+            lo, hi = bounds[bi]
+            vals = fut.result()
+            results[lo:hi] = vals
+            if ckdir is not None:
+                atomic_write_bytes(ckdir / f"batch-{bi:06d}.pkl", pickle.dumps(vals))
+            if bar is not None:
+                bar.update(hi - lo)
+    finally:
+        if own:
+            ex.shutdown(wait=True, cancel_futures=True)
+        if bar is not None:
+            bar.close()
+    return results

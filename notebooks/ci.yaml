@@ -1,0 +1,10 @@
+# CI-mode parameters, injected by papermill over each notebook's `parameters` cell.
+# One block per section; values here are reduced trial counts, never paper values.
+switching: {}
+jumping: {}
+island964: {}
+chain: {}
+atlas: {}
+sigma_e: {}
+euler3d: {}
+captures: {}

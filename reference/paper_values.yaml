@@ -1,0 +1,54 @@
+# The paper's reported values (Makarov, Goldin & Veras; ../shared/PHYSICS.md table).
+# One row per quantity.  `key` is a (dotted) key of results/paper/<section>.json.
+# compare: abs | rel | factor (within a multiplicative factor) | equal | bool |
+#          at_most | at_least | info (nothing to compare with a number).
+# These are the paper's numbers for comparison only: no code reads them as results.
+rows:
+  # --- captures (Figs. 1-2) -------------------------------------------------------
+  - {section: captures, key: n_trials, where: "§2", quantity: "random-walk trials", paper: 512, compare: equal}
+  - {section: captures, key: max_orbits, where: "§2", quantity: "orbits per trial", paper: 2.5e8, compare: rel, tolerance: 0.0}
+  - {section: captures, key: fraction_captured, where: "§2", quantity: "fraction of trials ending captured", paper: 1.0, compare: abs, tolerance: 0.01}
+  - {section: captures, key: capture_orbits_q25, where: "§2", quantity: "25 % of trials captured within (orbits)", paper: 2.5e6, compare: factor, tolerance: 1.5}
+  - {section: captures, key: capture_orbits_q50, where: "§2", quantity: "50 % of trials captured within (orbits)", paper: 6.5e6, compare: factor, tolerance: 1.5}
+  - {section: captures, key: regular_fraction, where: "§4", quantity: "fraction in regular resonances", paper: 0.667, compare: abs, tolerance: 0.1}
+  - {section: captures, key: regular_capture_orbits_q90, where: "§3", quantity: "90 % of regular captures within (orbits)", paper: 1.1e7, compare: factor, tolerance: 1.5}
+  - {section: captures, key: regular_capture_orbits_median, where: "§3", quantity: "median regular capture (orbits)", paper: 3.4e6, compare: factor, tolerance: 1.5}
+  - {section: captures, key: lowest_regular_state_n, where: "§2", quantity: "lowest high-spin end state (n)", paper: 963.5, compare: abs, tolerance: 0.5}
+  - {section: captures, key: lowest_regular_commensurability, where: "§2", quantity: "its commensurability", paper: "1927:2", compare: equal}
+  - {section: captures, key: low_end_fraction, where: "§2", quantity: "fraction stuck at the low end of ω", paper: null, compare: info}
+  - {section: captures, key: omega_min_n, where: "§2, Fig. 1", quantity: "chaotic range, lower end (n)", paper: 12, compare: factor, tolerance: 1.5}
+  - {section: captures, key: omega_max_n, where: "§2, Fig. 1", quantity: "chaotic range, upper end (n)", paper: 1100, compare: factor, tolerance: 1.1}
+  - {section: captures, key: example_capture_orbits, where: "Fig. 1", quantity: "example walk captured after (orbits)", paper: 7.92e6, compare: info, note: "a different random walk: the paper's seed is not published, so only the character (chaotic, then captured) is comparable"}
+  - {section: captures, key: ode_confirmed_fraction, where: "§3", quantity: "end states confirmed by direct integration", paper: 1.0, compare: abs, tolerance: 0.1}
+  # --- island964 (Fig. 3) ---------------------------------------------------------
+  - {section: island964, key: center_omega_n, where: "Fig. 3", quantity: "964:1 island centre (n)", paper: 964.0, compare: abs, tolerance: 0.05}
+  - {section: island964, key: half_width_theta_rad, where: "Fig. 3", quantity: "964:1 half-width in θ (rad)", paper: 0.21, compare: abs, tolerance: 0.03}
+  - {section: island964, key: half_width_omega_n, where: "Fig. 3", quantity: "964:1 half-width in ω (n)", paper: 0.17, compare: abs, tolerance: 0.03}
+  - {section: island964, key: kind, where: "Fig. 3", quantity: "kind", paper: "regular aligned", compare: equal}
+  - {section: island964, key: escape_kick_n_per_orbit, where: "§3", quantity: "kick per orbit that removes the body from 964:1 (n)", paper: 0.17, compare: factor, tolerance: 2.0}
+  # --- chain (Fig. 4) -------------------------------------------------------------
+  - {section: chain, key: n_resonances, where: "Fig. 4", quantity: "adjacent sidewise half-integer resonances mapped", paper: 3, compare: equal}
+  - {section: chain, key: all_sidewise, where: "Fig. 4", quantity: "all sidewise (θ ≈ π/2) with κ:2", paper: true, compare: bool}
+  # --- sigma_e (Fig. 5) -----------------------------------------------------------
+  - {section: sigma_e, key: hy51_stable, where: "Fig. 5", quantity: "HY51 (σ = 0.2) on the stable side", paper: true, compare: bool}
+  - {section: sigma_e, key: sigma_crit_at_hy51_e, where: "Fig. 5", quantity: "boundary σ at e = 0.9684 (just above 0.2)", paper: 0.2, compare: at_least}
+  - {section: sigma_e, key: transition_width_sigma, where: "Fig. 5", quantity: "width of the chaos/stability transition in σ (sharp)", paper: null, compare: info}
+  # --- switching (Fig. 6) ---------------------------------------------------------
+  - {section: switching, key: omega_mean_n, where: "Fig. 6", quantity: "switching resonance aphelion spin (n)", paper: 1042.25, compare: abs, tolerance: 0.01}
+  - {section: switching, key: omega_spread_n, where: "Fig. 6", quantity: "its spread (n)", paper: 0.0006, compare: factor, tolerance: 3.0}
+  - {section: switching, key: commensurability, where: "Fig. 6", quantity: "commensurability", paper: "4169:4", compare: equal}
+  - {section: switching, key: theta_aphelion, where: "Fig. 6", quantity: "θ_ap mod π alternates (rad)", paper: [0.7853981633974483, 2.356194490192345], compare: abs, tolerance: 0.05}
+  - {section: switching, key: theta_perihelion, where: "Fig. 6", quantity: "θ_peri mod π alternates (rad)", paper: [1.5707963267948966, 3.141592653589793], compare: abs, tolerance: 0.05}
+  - {section: switching, key: kind, where: "Fig. 6", quantity: "kind", paper: "switching", compare: equal}
+  # --- jumping (Fig. 7) -----------------------------------------------------------
+  - {section: jumping, key: omega_high_n, where: "Fig. 7", quantity: "upper ω level (n)", paper: 958.57923, compare: abs, tolerance: 0.001}
+  - {section: jumping, key: omega_low_n, where: "Fig. 7", quantity: "lower ω level (n)", paper: 958.42041, compare: abs, tolerance: 0.001}
+  - {section: jumping, key: theta_aphelion_mean, where: "Fig. 7", quantity: "θ_ap mod π (rad)", paper: 1.5707963267948966, compare: abs, tolerance: 0.05}
+  - {section: jumping, key: offset_from_commensurability_n, where: "Fig. 7", quantity: "offset of the mean from the nearest κ:2 (n); not commensurate", paper: 0.0, compare: info}
+  - {section: jumping, key: kind, where: "Fig. 7", quantity: "kind", paper: "jumping", compare: equal}
+  # --- euler3d (Fig. 8) -----------------------------------------------------------
+  - {section: euler3d, key: n_orbits, where: "Fig. 8", quantity: "orbits integrated", paper: 300, compare: equal}
+  - {section: euler3d, key: stable, where: "Fig. 8", quantity: "964:1 stable in 3D", paper: true, compare: bool}
+  - {section: euler3d, key: omega3_libration_n, where: "Fig. 8", quantity: "free libration of Ω3 (n)", paper: 0.024, compare: factor, tolerance: 1.5}
+  - {section: euler3d, key: pitch_libration_rad, where: "Fig. 8", quantity: "free libration of the pitch (rad)", paper: 0.02, compare: factor, tolerance: 1.5}
+  - {section: euler3d, key: escape_orbits, where: "§5", quantity: "larger deviations spin out within (orbits)", paper: 200, compare: factor, tolerance: 2.0, note: "the paper's claim is tested, not matched: see euler3d.json escape_search"}

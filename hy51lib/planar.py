@@ -42,8 +42,8 @@ def planar_rhs(E, y, p, dy):
         Eccentric anomaly, rad.
     y : ndarray, shape (2,)
         (theta [rad], w = omega/n).
-    p : ndarray, shape (3,)
-        (e, sigma, sqrt(1 - e^2)).
+    p : ndarray, shape (4,)
+        (e, sigma, sqrt(1 - e^2), largest torque phase per step [rad]).
     dy : ndarray, shape (2,)
         Output: (dtheta/dE, dw/dE).
 
@@ -66,7 +66,21 @@ def planar_rhs(E, y, p, dy):
     dy[1] = -1.5 * p[1] * (s2t * (x * x - s * s) - c2t * (2.0 * x * s)) / (r2 * r2)
 
 
-_dop853_planar = make_dop853(planar_rhs)
+@njit(cache=True, nogil=True)
+def planar_step_limit(E, y, dy, p):
+    """Largest step (in E) advancing the torque phase 2(theta - f) by at most p[3] rad.
+
+    The phase rate is 2 |dtheta/dE - df/dE| <= 2 |w| rho + 2 df/dE, with
+    df/dE = sqrt(1-e^2)/rho; the cap keeps DOP853's error estimate reliable
+    on the fast far-field oscillation (without it, rare steps with hΩ ≳ 2 pass
+    the test with errors 1e3 times the tolerance).
+    """
+    rho = 1.0 - p[0] * math.cos(E)
+    rate = 2.0 * abs(dy[0]) + 2.0 * p[2] / rho
+    return p[3] / rate
+
+
+_dop853_planar = make_dop853(planar_rhs, planar_step_limit)
 
 
 @njit(cache=True, nogil=True)
@@ -81,8 +95,8 @@ def integrate_stops(theta0, w0, E0, E_stops, p, rtol, atol, max_steps, out):
         Initial eccentric anomaly (rad).
     E_stops : ndarray, shape (m,)
         Increasing eccentric anomalies > E0.
-    p : ndarray, shape (3,)
-        (e, sigma, sqrt(1 - e^2)).
+    p : ndarray, shape (4,)
+        (e, sigma, sqrt(1 - e^2), largest torque phase per step [rad]).
     rtol, atol : float
         Tolerances.
     max_steps : int
@@ -115,8 +129,13 @@ def one_orbit(theta0, w0, p, rtol, atol, max_steps):
     return out[0, 0], out[0, 1], status
 
 
-def _kernel_params(body):
-    return np.array([body.e, body.sigma, math.sqrt(1.0 - body.e ** 2)])
+#: Largest phase of the torque, 2(theta - f), advanced in one step (rad).
+MAX_PHASE_PER_STEP = 2.0
+
+
+def _kernel_params(body, max_phase=None):
+    return np.array([body.e, body.sigma, math.sqrt(1.0 - body.e ** 2),
+                     MAX_PHASE_PER_STEP if max_phase is None else max_phase])
 
 
 def _check_tol(rtol, atol):

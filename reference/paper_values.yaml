@@ -46,6 +46,7 @@ rows:
   - {section: jumping, key: theta_aphelion_mean, where: "Fig. 7", quantity: "θ_ap mod π (rad)", paper: 1.5707963267948966, compare: abs, tolerance: 0.05}
   - {section: jumping, key: offset_from_commensurability_n, where: "Fig. 7", quantity: "offset of the mean from the nearest κ:2 (n); not commensurate", paper: 0.0, compare: info}
   - {section: jumping, key: kind, where: "Fig. 7", quantity: "kind", paper: "jumping", compare: equal}
+  - {section: jumping, key: orientation, where: "Fig. 7", quantity: "aphelion orientation", paper: "sidewise", compare: equal}
   # --- euler3d (Fig. 8) -----------------------------------------------------------
   - {section: euler3d, key: n_orbits, where: "Fig. 8", quantity: "orbits integrated", paper: 300, compare: equal}
   - {section: euler3d, key: stable, where: "Fig. 8", quantity: "964:1 stable in 3D", paper: true, compare: bool}

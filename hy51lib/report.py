@@ -168,7 +168,9 @@ def _fmt(v):
         if v == 0:
             return "0"
         a = abs(v)
-        return f"{v:.4g}" if 1e-3 <= a < 1e5 else f"{v:.3g}"
+        if 100 <= a < 1e5:
+            return f"{v:.8g}"  # spin rates: the paper quotes up to 8 digits
+        return f"{v:.4g}" if 1e-3 <= a < 100 else f"{v:.3g}"
     if isinstance(v, list):
         return ", ".join(_fmt(x) for x in v)
     return str(v)

@@ -118,7 +118,7 @@ ax.set_xlabel("orbit number")
 ax.set_ylabel(r"$\theta$ mod $\pi$")
 ax.set_title(f"{verdict.commensurability} {verdict.kind} resonance, "
              f"ω_ap = {stats['omega_mean_n']:.4f} n")
-ax.legend(loc="center right", fontsize=8)
+ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
 report.savefig(fig, SECTION, "fig6", mode)
 
 # %% [markdown]

@@ -44,7 +44,7 @@ rows:
   - {section: jumping, key: omega_high_n, where: "Fig. 7", quantity: "upper ω level (n)", paper: 958.57923, compare: abs, tolerance: 0.001}
   - {section: jumping, key: omega_low_n, where: "Fig. 7", quantity: "lower ω level (n)", paper: 958.42041, compare: abs, tolerance: 0.001}
   - {section: jumping, key: theta_aphelion_mean, where: "Fig. 7", quantity: "θ_ap mod π (rad)", paper: 1.5707963267948966, compare: abs, tolerance: 0.05}
-  - {section: jumping, key: offset_from_commensurability_n, where: "Fig. 7", quantity: "offset of the mean from the nearest κ:2 (n); not commensurate", paper: 0.0, compare: info}
+  - {section: jumping, key: offset_from_commensurability_n, where: "Fig. 7 caption", quantity: "offset of the upper level from 958.5 n, (958.5 ± 0.079) n", paper: 0.079, compare: abs, tolerance: 0.002}
   - {section: jumping, key: kind, where: "Fig. 7", quantity: "kind", paper: "jumping", compare: equal}
   - {section: jumping, key: orientation, where: "Fig. 7", quantity: "aphelion orientation", paper: "sidewise", compare: equal}
   # --- euler3d (Fig. 8) -----------------------------------------------------------

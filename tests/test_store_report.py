@@ -1,0 +1,102 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hy51lib import HY51, report, store
+
+
+def test_stable_hash_order_independent_and_sensitive():
+    a = {"x": 1.0, "y": [1, 2], "body": HY51}
+    b = {"body": HY51, "y": [1, 2], "x": 1.0}
+    assert store.stable_hash(a) == store.stable_hash(b)
+    assert store.stable_hash(a) != store.stable_hash({**a, "x": 1.0 + 1e-15})
+    assert store.stable_hash({"b": HY51}) != store.stable_hash({"b": HY51.replace(sigma=0.21)})
+    assert store.stable_hash(np.arange(3.0)) != store.stable_hash(np.arange(3.0) + 1)
+
+
+def test_memo_caches_and_recovers_from_corruption(tmp_path):
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return {"a": np.arange(4.0)}
+
+    d1 = store.memo(tmp_path, "t", {"k": 1}, compute, verbose=False)
+    d2 = store.memo(tmp_path, "t", {"k": 1}, compute, verbose=False)
+    assert len(calls) == 1 and np.array_equal(d1["a"], d2["a"])
+    store.memo(tmp_path, "t", {"k": 2}, compute, verbose=False)
+    assert len(calls) == 2
+    f = next(tmp_path.glob("t-*.npz"))
+    f.write_bytes(f.read_bytes()[:50])
+    with pytest.warns(UserWarning, match="unreadable"):
+        store.memo(tmp_path, "t", {"k": 1}, compute, verbose=False)
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_checksum_detects_tampering(tmp_path):
+    p = tmp_path / "x.npz"
+    store.save_npz(p, a=np.arange(5))
+    assert np.array_equal(store.load_npz(p)["a"], np.arange(5))
+    with np.load(p) as z:
+        data = {k: z[k] for k in z.files}
+    data["a"] = data["a"] + 1
+    np.savez(p, **data)
+    with pytest.raises(ValueError, match="checksum"):
+        store.load_npz(p)
+
+
+def _mini_root(tmp_path, rows, results):
+    (tmp_path / "reference").mkdir()
+    import yaml
+    (tmp_path / "reference" / "paper_values.yaml").write_text(yaml.safe_dump({"rows": rows}))
+    for sec, doc in results.items():
+        report.save_results(sec, "paper", doc, root=tmp_path)
+    return tmp_path
+
+
+def test_reproduction_table_statuses(tmp_path):
+    rows = [
+        {"section": "s", "key": "a", "where": "Fig", "quantity": "a", "paper": 1.0, "compare": "abs", "tolerance": 0.1},
+        {"section": "s", "key": "b", "where": "Fig", "quantity": "b", "paper": 1.0, "compare": "abs", "tolerance": 0.1},
+        {"section": "s", "key": "c", "where": "Fig", "quantity": "c", "paper": "4169:4", "compare": "equal"},
+        {"section": "s", "key": "d", "where": "Fig", "quantity": "d", "paper": 2.0, "compare": "factor", "tolerance": 1.5},
+        {"section": "s", "key": "e", "where": "Fig", "quantity": "e", "paper": [1.0, 2.0], "compare": "abs", "tolerance": 0.01},
+        {"section": "t", "key": "z", "where": "Fig", "quantity": "z", "paper": 3.0, "compare": "abs", "tolerance": 1},
+    ]
+    root = _mini_root(tmp_path, rows, {"s": {"a": 1.05, "b": 1.5, "c": "4169:4", "d": 3.5,
+                                             "e": [1.0, 2.005]}})
+    table = {r["key"]: r["status"] for r in report.reproduction_table(root)}
+    assert table == {"a": "agrees", "b": "differs", "c": "agrees", "d": "differs",
+                     "e": "agrees", "z": "not computed"}
+    md = report.write_reproduction(root).read_text()
+    assert "| Fig | a (`s.a`) | 1 | 1.05 |" in md and "not computed" in md
+
+
+def test_save_results_jsonable(tmp_path):
+    (tmp_path / "reference").mkdir()
+    out = report.save_results("x", "ci", {"a": np.float64(1.5), "b": np.arange(3), "c": math.nan,
+                                          "d": np.bool_(True)}, root=tmp_path)
+    doc = json.loads(out.read_text())
+    assert doc["a"] == 1.5 and doc["b"] == [0, 1, 2] and doc["c"] is None and doc["d"] is True
+    assert out.parent == tmp_path / "results" / "ci"
+    with pytest.raises(ValueError, match="mode must be one of"):
+        report.paths("full", tmp_path)
+
+
+def test_paper_and_ci_outputs_are_separate(tmp_path):
+    p, c = report.paths("paper", tmp_path), report.paths("ci", tmp_path)
+    assert p["figures"] == tmp_path / "figures"
+    assert c["figures"] != p["figures"] and c["results"] != p["results"]
+    assert c["cache"] != p["cache"]
+
+
+def test_reference_file_is_consistent():
+    rows = report.reference_rows()
+    kinds = {"abs", "rel", "factor", "equal", "bool", "at_most", "at_least", "info"}
+    for r in rows:
+        assert {"section", "key", "where", "quantity"} <= set(r)
+        assert r.get("compare", "abs") in kinds
+        if r.get("compare", "abs") in ("abs", "rel", "factor"):
+            assert "tolerance" in r, r

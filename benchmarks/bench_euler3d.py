@@ -1,0 +1,111 @@
+"""ms per orbit at 964 n: the 3D kernel against the planar kernel and heyoka.py, in one process.
+
+* ``euler3d.aphelion_section_3d``: quaternion + body rates in the eccentric anomaly
+  (DOP853), from the paper's Fig. 8 start, at its default tolerances;
+* ``planar.aphelion_section``: the planar model at 964 n (the cost of the third
+  dimension);
+* heyoka.py ``taylor_adaptive`` (compact_mode=False), an independent formulation in
+  M = n t with a rotation matrix (9) and the body rates (3) and heyoka's Kepler solve,
+  at the loosest of a few tolerances whose error over ``ACC_ORBITS`` orbits is no larger
+  than the 3D kernel's (errors against heyoka at tol 1e-16).
+
+Usage: ``python benchmarks/bench_euler3d.py [n_orbits]`` (default 10 timed orbits, best of
+5 interleaved rounds).
+"""
+import math
+import sys
+import time
+
+import numpy as np
+
+from hy51lib import HY51_3D, euler3d, planar
+
+ANGLES0 = (-0.01, -0.01, math.pi)
+OMEGA0 = (0.01, -0.005, 964.0)
+ACC_ORBITS = 5
+HEYOKA_TOLS = (1e-12, 1e-13, 1e-14, 1e-15)
+ROUNDS = 5
+
+
+def heyoka_integrator(body, tol):
+    import heyoka as hy
+    A, B, C = body.moments
+    e = body.e
+    R = [[hy.make_vars(f"r{i}{j}") for j in range(3)] for i in range(3)]
+    w1, w2, w3 = hy.make_vars("w1", "w2", "w3")
+    E = hy.kepE(e, hy.time)
+    cE, sE = hy.cos(E), hy.sin(E)
+    rho = 1 - e * cE
+    c, s = (cE - e) / rho, math.sqrt(1 - e * e) * sE / rho
+    v = [R[0][i] * c + R[1][i] * s for i in range(3)]
+    g = 3.0 / (rho * rho * rho)
+    W = [[None, -w3, w2], [w3, None, -w1], [-w2, w1, None]]
+    sys_ = [(R[i][j], hy.sum([R[i][k] * W[k][j] for k in range(3) if W[k][j] is not None]))
+            for i in range(3) for j in range(3)]
+    sys_ += [(w1, (B - C) / A * (w2 * w3 - g * v[1] * v[2])),
+             (w2, (C - A) / B * (w3 * w1 - g * v[2] * v[0])),
+             (w3, (A - B) / C * (w1 * w2 - g * v[0] * v[1]))]
+    return hy.taylor_adaptive(sys_, [0.0] * 12, time=-math.pi, tol=tol, compact_mode=False)
+
+
+def heyoka_run(ta, n_orbits):
+    R0 = euler3d.rotation_matrix(euler3d.angles_to_quaternion(ANGLES0))
+    ta.time = -math.pi
+    ta.state[:] = list(R0.ravel()) + list(OMEGA0)
+    grid = -math.pi + 2 * math.pi * np.arange(n_orbits + 1)
+    return ta.propagate_grid(grid, max_delta_t=0.5)[-1][:, 9:12]
+
+
+def best_of(fn, repeat=2):
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main(n_orbits=10):
+    body = HY51_3D
+    flat = body.replace(moments=None, sigma=body.sigma)
+    # Warm up (numba loads from its disk cache, heyoka compiles).
+    euler3d.aphelion_section_3d(ANGLES0, OMEGA0, 1, body)
+    planar.aphelion_section(math.pi, 964.0, 1, flat)
+
+    # Accuracy over ACC_ORBITS against heyoka at 1e-16.
+    ref = heyoka_run(heyoka_integrator(body, 1e-16), ACC_ORBITS)
+    err3d = np.max(np.abs(euler3d.aphelion_section_3d(ANGLES0, OMEGA0, ACC_ORBITS, body)[1] - ref))
+    tas, errs = {}, {}
+    for tol in HEYOKA_TOLS:
+        tas[tol] = heyoka_integrator(body, tol)
+        errs[tol] = float(np.max(np.abs(heyoka_run(tas[tol], ACC_ORBITS) - ref)))
+    ok = [t for t in HEYOKA_TOLS if errs[t] <= err3d]
+    tol_h = max(ok) if ok else min(HEYOKA_TOLS)
+
+    # Interleaved rounds, best of each: robust to other load on a shared machine.
+    runs = {"3d": lambda: euler3d.aphelion_section_3d(ANGLES0, OMEGA0, n_orbits, body),
+            "planar": lambda: planar.aphelion_section(math.pi, 964.0, n_orbits, flat),
+            "heyoka": lambda: heyoka_run(tas[tol_h], n_orbits)}
+    best = {k: math.inf for k in runs}
+    for _ in range(ROUNDS):
+        for k, fn in runs.items():
+            best[k] = min(best[k], best_of(fn, 1))
+    t3, tp, th = best["3d"], best["planar"], best["heyoka"]
+    steps = euler3d.quaternion_section(euler3d.angles_to_quaternion(ANGLES0), OMEGA0, n_orbits,
+                                       body)[-1]
+    ms3, msp, msh = (1e3 * t / n_orbits for t in (t3, tp, th))
+    print(f"964 n, {n_orbits} orbits from the Fig. 8 start; error = max |Omega - heyoka(1e-16)| "
+          f"over {ACC_ORBITS} orbits")
+    print(f"  euler3d (DOP853, rtol=atol={euler3d.DEFAULT_RTOL:g}): {ms3:8.2f} ms/orbit  "
+          f"error {err3d:.1e} n  ({steps / n_orbits:.0f} steps/orbit)")
+    print(f"  planar  (DOP853, rtol=atol={planar.DEFAULT_RTOL:g}): {msp:8.2f} ms/orbit")
+    print("  heyoka errors: " + ", ".join(f"tol {t:g}: {errs[t]:.1e} n" for t in HEYOKA_TOLS))
+    print(f"  heyoka  (Taylor, tol={tol_h:g}, compact_mode=False): {msh:8.2f} ms/orbit  "
+          f"error {errs[tol_h]:.1e} n")
+    print(f"ratios: euler3d / planar = {ms3 / msp:.2f}, heyoka / euler3d = {msh / ms3:.2f}")
+    return dict(ms_euler3d=ms3, ms_planar=msp, ms_heyoka=msh, heyoka_tol=tol_h,
+                err_euler3d=float(err3d), err_heyoka=errs[tol_h])
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 10)

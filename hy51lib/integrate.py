@@ -30,8 +30,10 @@ from scipy.integrate._ivp import dop853_coefficients as _coef
 __all__ = ["make_dop853", "STATUS_OK", "STATUS_MAX_STEPS", "STATUS_STEP_UNDERFLOW",
            "STATUS_NONFINITE", "status_message", "INTEGRATOR_VERSION"]
 
-#: Bumped whenever a change to the stepper can change results (cache keys use it).
-INTEGRATOR_VERSION = "dop853-2"
+#: Version of the package's integrator kernels (this DOP853 core and the planar Taylor
+#: kernel, ``taylor.TAYLOR_VERSION``), bumped whenever a change can alter results;
+#: every cache key includes it.  tests/test_planar.py checks that it names the Taylor one.
+INTEGRATOR_VERSION = "dop853-2+taylor-f-1"
 
 _NS = _coef.N_STAGES  # 12 stages, plus the FSAL evaluation at the new point
 _A = np.ascontiguousarray(_coef.A[:_NS, :_NS], dtype=np.float64)

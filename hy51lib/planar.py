@@ -12,22 +12,36 @@ solve and spreads the perihelion passage over |E| <~ sqrt(2(1-e)/e):
 
 Orbit k (k = 0, 1, ...) runs from the aphelion E = (2k-1) pi (t = -T/2 + kT)
 through the perihelion E = 2k pi to the aphelion E = (2k+1) pi.
+
+Two kernels with one contract (stops in E, states (theta unwrapped, w)):
+
+* ``method="taylor"`` (default): the hand-written adaptive Taylor series of
+  ``hy51lib.taylor`` (2.6x faster than heyoka.py at equal accuracy at 964 n, see
+  ``benchmarks/bench_planar.py``); one tolerance, ``rtol``.
+* ``method="dop853"``: the shared DOP853 core of ``hy51lib.integrate`` with a cap on
+  the torque phase advanced per step; ``rtol`` and ``atol``.
 """
 import math
 
 import numpy as np
 from numba import njit
 
-from . import kepler
+from . import kepler, taylor
 from .body import HY51, Body, check_finite, check_n_orbits
 from .integrate import STATUS_OK, make_dop853, status_message
 
 __all__ = ["aphelion_section", "orbit_dense", "planar_rhs", "integrate_stops",
-           "one_orbit", "DEFAULT_RTOL", "DEFAULT_ATOL"]
+           "integrate_stops_dop853", "one_orbit", "kernel_params", "METHODS",
+           "DEFAULT_RTOL", "DEFAULT_ATOL", "DOP853_RTOL"]
 
-#: Default tolerances: over one orbit with |omega| <= 2000 n they keep omega within
-#: 1e-7 n and theta within 1e-6 rad of a 1e-15 Taylor reference (tests/test_planar.py).
-DEFAULT_RTOL = 1e-12
+METHODS = ("taylor", "dop853")
+#: Default tolerance of the default (Taylor) kernel: over one orbit from 63 aphelion
+#: states with |omega| <= 2000 n the worst errors against heyoka.py at 1e-15 were
+#: 2.2e-9 n and 6.8e-9 rad (the requirement is 1e-7 n and 1e-6 rad; tests/test_planar.py).
+DEFAULT_RTOL = taylor.DEFAULT_TOL
+#: Default tolerances of the DOP853 kernel (worst one-orbit error over 80 states with
+#: |omega| <= 2000 n: 8.9e-9 n, 2.8e-8 rad).
+DOP853_RTOL = 1e-12
 DEFAULT_ATOL = 1e-12
 _MAX_STEPS_PER_ORBIT = 2_000_000
 
@@ -87,6 +101,17 @@ _dop853_planar = make_dop853(planar_rhs, planar_step_limit)
 def integrate_stops(theta0, w0, E0, E_stops, p, rtol, atol, max_steps, out):
     """Integrate the planar equation from (theta0, w0) at E0 and record at each stop.
 
+    The default kernel: ``taylor.taylor_stops`` with tolerance ``rtol`` (``atol`` is
+    not used: the Taylor step criterion is relative to max(1, |w|)).  Arguments and
+    returns as in ``integrate_stops_dop853``.
+    """
+    return taylor.taylor_stops(theta0, w0, E0, E_stops, p, rtol, max_steps, out)
+
+
+@njit(cache=True, nogil=True)
+def integrate_stops_dop853(theta0, w0, E0, E_stops, p, rtol, atol, max_steps, out):
+    """Integrate the planar equation from (theta0, w0) at E0 and record at each stop (DOP853).
+
     Parameters
     ----------
     theta0, w0 : float
@@ -120,7 +145,11 @@ def integrate_stops(theta0, w0, E0, E_stops, p, rtol, atol, max_steps, out):
 
 @njit(cache=True, nogil=True)
 def one_orbit(theta0, w0, p, rtol, atol, max_steps):
-    """One orbit aphelion to aphelion: (theta(T/2), w(T/2), status) from theta0, w0 at -T/2."""
+    """One orbit aphelion to aphelion with the default (Taylor) kernel.
+
+    Returns (theta(T/2) unwrapped [rad], w(T/2) [n], status) from theta0, w0 at -T/2;
+    ``rtol`` is the Taylor tolerance (``atol`` unused, kept for a uniform signature).
+    """
     stops = np.empty(1)
     stops[0] = math.pi
     out = np.empty((1, 2))
@@ -133,12 +162,29 @@ def one_orbit(theta0, w0, p, rtol, atol, max_steps):
 MAX_PHASE_PER_STEP = 2.0
 
 
-def _kernel_params(body, max_phase=None):
+def kernel_params(body, max_phase=None):
+    """Parameter vector of the planar kernels: (e, sigma, sqrt(1-e^2), phase cap [rad]).
+
+    The last entry is used by the DOP853 kernel only (``MAX_PHASE_PER_STEP``).
+    """
     return np.array([body.e, body.sigma, math.sqrt(1.0 - body.e ** 2),
                      MAX_PHASE_PER_STEP if max_phase is None else max_phase])
 
 
-def _check_tol(rtol, atol):
+_kernel_params = kernel_params  # the name other modules used first
+
+
+def _check_method(method):
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    return method
+
+
+def _check_tol(rtol, atol, method="taylor"):
+    if rtol is None:
+        rtol = DEFAULT_RTOL if method == "taylor" else DOP853_RTOL
+    if atol is None:
+        atol = DEFAULT_ATOL
     rtol = check_finite("rtol", rtol)
     atol = check_finite("atol", atol)
     if not 1e-16 <= rtol <= 1e-3:
@@ -154,19 +200,20 @@ def _check_body(body):
     return body
 
 
-def _run(theta0, omega0, E_stops, body, rtol, atol):
-    p = _kernel_params(body)
+def _run(theta0, omega0, E_stops, body, rtol, atol, method="taylor"):
+    p = kernel_params(body)
     out = np.empty((E_stops.size, 2))
     max_steps = _MAX_STEPS_PER_ORBIT * max(1, int(math.ceil((E_stops[-1] + math.pi) / (2 * math.pi))))
-    status, done, steps = integrate_stops(theta0, omega0, -math.pi, E_stops, p, rtol, atol,
-                                          max_steps, out)
+    kernel = integrate_stops if method == "taylor" else integrate_stops_dop853
+    status, done, steps = kernel(theta0, omega0, -math.pi, E_stops, p, rtol, atol,
+                                 max_steps, out)
     if status != STATUS_OK:
         raise RuntimeError(f"planar integration failed after {done} stops: {status_message(status)}")
     return out
 
 
-def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=DEFAULT_RTOL,
-                     atol=DEFAULT_ATOL, perihelia=False):
+def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=None, atol=None,
+                     perihelia=False, method="taylor"):
     """States at successive aphelia (and perihelia) by direct integration.
 
     Parameters
@@ -180,10 +227,13 @@ def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=DEFAULT_RTOL,
         Number of orbits, >= 0.
     body : Body
         Orbit and shape (e, sigma); the period only sets the time unit.
-    rtol, atol : float
-        Local error tolerances of the integrator.
+    rtol, atol : float, optional
+        Tolerances (default: ``DEFAULT_RTOL`` for Taylor, ``DOP853_RTOL`` and
+        ``DEFAULT_ATOL`` for DOP853; the Taylor kernel uses ``rtol`` only).
     perihelia : bool
         Also return the states at the ``n_orbits`` perihelia.
+    method : {"taylor", "dop853"}
+        The kernel (see the module notes).
 
     Returns
     -------
@@ -198,7 +248,8 @@ def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=DEFAULT_RTOL,
     omega0 = check_finite("omega0", omega0)
     n_orbits = check_n_orbits(n_orbits)
     body = _check_body(body)
-    rtol, atol = _check_tol(rtol, atol)
+    method = _check_method(method)
+    rtol, atol = _check_tol(rtol, atol, method)
     if n_orbits == 0:
         th, om = np.array([theta0]), np.array([omega0])
         return (th, om, np.empty(0), np.empty(0)) if perihelia else (th, om)
@@ -209,7 +260,7 @@ def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=DEFAULT_RTOL,
         stops[1::2] = 2.0 * math.pi * k + math.pi
     else:
         stops = 2.0 * math.pi * k + math.pi
-    out = _run(theta0, omega0, stops, body, rtol, atol)
+    out = _run(theta0, omega0, stops, body, rtol, atol, method)
     if perihelia:
         theta = np.concatenate(([theta0], out[1::2, 0]))
         omega = np.concatenate(([omega0], out[1::2, 1]))
@@ -217,7 +268,7 @@ def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=DEFAULT_RTOL,
     return np.concatenate(([theta0], out[:, 0])), np.concatenate(([omega0], out[:, 1]))
 
 
-def orbit_dense(theta0, omega0, t, body=HY51, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+def orbit_dense(theta0, omega0, t, body=HY51, rtol=None, atol=None, method="taylor"):
     """theta and omega at chosen times within and after the first orbit, for plots.
 
     Parameters
@@ -228,7 +279,8 @@ def orbit_dense(theta0, omega0, t, body=HY51, rtol=DEFAULT_RTOL, atol=DEFAULT_AT
         Increasing times in days, all > -T/2 (perihelion at t = 0).  Sample densely
         near t = 0 to see the perihelion burst.
     body : Body
-    rtol, atol : float
+    rtol, atol : float, optional
+    method : {"taylor", "dop853"}
 
     Returns
     -------
@@ -240,12 +292,13 @@ def orbit_dense(theta0, omega0, t, body=HY51, rtol=DEFAULT_RTOL, atol=DEFAULT_AT
     theta0 = check_finite("theta0", theta0)
     omega0 = check_finite("omega0", omega0)
     body = _check_body(body)
-    rtol, atol = _check_tol(rtol, atol)
+    method = _check_method(method)
+    rtol, atol = _check_tol(rtol, atol, method)
     t = np.asarray(t, dtype=np.float64)
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
         raise ValueError("t must be a non-empty 1-D array of finite times (days)")
     if t[0] <= -body.T / 2 or np.any(np.diff(t) <= 0):
         raise ValueError(f"t must be increasing and > -T/2 = {-body.T / 2!r} days")
     E = kepler.time_to_E(t, body)
-    out = _run(theta0, omega0, E, body, rtol, atol)
+    out = _run(theta0, omega0, E, body, rtol, atol, method)
     return out[:, 0].copy(), out[:, 1].copy()

@@ -13,9 +13,11 @@ STATES = [(2.1, -2000.0), (0.4, -964.0), (1.3, -150.0), (2.9, -3.0), (0.0, 0.0),
           (2.6, 1300.0), (0.9, 1600.0), (1.9, 1900.0), (0.5, 2000.0)]
 
 
+@pytest.mark.parametrize("method", planar.METHODS)
 @pytest.mark.parametrize("theta0, w0", STATES)
-def test_one_orbit_against_heyoka(heyoka_planar, theta0, w0):
-    th, om = planar.aphelion_section(theta0, w0, 1)
+def test_one_orbit_against_heyoka(heyoka_planar, theta0, w0, method):
+    # at each method's default tolerance
+    th, om = planar.aphelion_section(theta0, w0, 1, method=method)
     th_ref, om_ref = heyoka_planar(theta0, w0)
     assert abs(om[-1] - om_ref) < 1e-7, (om[-1], om_ref)
     assert abs(th[-1] - th_ref) < 1e-6, (th[-1], th_ref)
@@ -50,37 +52,52 @@ def _scipy_time_domain(theta0, w0, body, rtol=1e-13):
 
 @pytest.mark.parametrize("theta0, w0", [(0.8, 30.0), (math.pi, 964.0)])
 def test_one_orbit_against_scipy_dop853_in_time(theta0, w0):
-    th, om = planar.aphelion_section(theta0, w0, 1, rtol=1e-13, atol=1e-13)
+    th, om = planar.aphelion_section(theta0, w0, 1)
     th_ref, om_ref = _scipy_time_domain(theta0, w0, HY51)
     assert abs(om[-1] - om_ref) < 2e-8
     assert abs(th[-1] - th_ref) < 2e-7
 
 
-def test_time_reversal_symmetry():
+@pytest.mark.parametrize("method", planar.METHODS)
+def test_time_reversal_symmetry(method):
     # phi(t) = -theta(-t) solves the same equation: from (-theta1, omega1) at -T/2 the
     # body reaches (-theta0, omega0) at +T/2.
     theta0, w0 = 0.37, 300.0
-    th, om = planar.aphelion_section(theta0, w0, 1)
-    th2, om2 = planar.aphelion_section(-th[-1], om[-1], 1)
+    th, om = planar.aphelion_section(theta0, w0, 1, method=method)
+    th2, om2 = planar.aphelion_section(-th[-1], om[-1], 1, method=method)
     assert om2[-1] == pytest.approx(w0, abs=1e-8)
     assert th2[-1] == pytest.approx(-theta0, abs=1e-7)
 
 
-def test_free_rotation_without_torque():
+@pytest.mark.parametrize("kernel", [integrate_stops, planar.integrate_stops_dop853])
+def test_free_rotation_without_torque(kernel):
     p = _kernel_params(HY51)
     p[1] = 0.0  # sigma = 0: free rotation, theta advances by 2 pi w per orbit exactly
     out = np.empty((3, 2))
     stops = np.array([math.pi, 3 * math.pi, 5 * math.pi])
-    status, done, steps = integrate_stops(0.25, 964.3, -math.pi, stops, p, 1e-12, 1e-12,
-                                          10**6, out)
+    status, done, steps = kernel(0.25, 964.3, -math.pi, stops, p, 1e-12, 1e-12, 10**6, out)
     assert status == 0 and done == 3
     assert np.allclose(out[:, 1], 964.3, rtol=0, atol=1e-12)
     assert np.allclose(out[:, 0], 0.25 + 2 * math.pi * 964.3 * np.arange(1, 4), rtol=1e-13)
 
 
-def test_perihelia_do_not_change_the_aphelia():
-    th, om = planar.aphelion_section(math.pi, 964.0, 4)
-    th2, om2, thp, omp = planar.aphelion_section(math.pi, 964.0, 4, perihelia=True)
+def test_methods_agree_over_twenty_orbits():
+    a = planar.aphelion_section(0.3, 1203.37, 20)
+    b = planar.aphelion_section(0.3, 1203.37, 20, method="dop853", rtol=1e-13, atol=1e-13)
+    assert np.max(np.abs(a[1] - b[1])) < 2e-8
+    assert np.max(np.abs(a[0] - b[0])) < 1e-6
+
+
+def test_integrator_version_names_both_kernels():
+    from hy51lib import integrate, taylor
+    assert taylor.TAYLOR_VERSION in integrate.INTEGRATOR_VERSION
+
+
+@pytest.mark.parametrize("method", planar.METHODS)
+def test_perihelia_do_not_change_the_aphelia(method):
+    th, om = planar.aphelion_section(math.pi, 964.0, 4, method=method)
+    th2, om2, thp, omp = planar.aphelion_section(math.pi, 964.0, 4, perihelia=True,
+                                                 method=method)
     assert thp.shape == (4,) and th2.shape == (5,)
     assert np.allclose(om, om2, atol=1e-8) and np.allclose(th, th2, atol=1e-7)
     # the perihelion state of orbit 0 is the one reached by a dense run at t = 0
@@ -119,11 +136,13 @@ def test_other_body():
     (dict(omega0=None), "omega0 must be a finite real"),
     (dict(rtol=0.0), "rtol must be in"),
     (dict(body="HY51"), "body must be a hy51lib.Body"),
+    (dict(method="rk4"), "method must be one of"),
 ])
 def test_bad_input_raises_before_compiled_code(monkeypatch, kw, word):
     def boom(*a, **k):
         raise AssertionError("compiled code ran before validation")
     monkeypatch.setattr(planar, "integrate_stops", boom)
+    monkeypatch.setattr(planar, "integrate_stops_dop853", boom)
     args = dict(theta0=0.0, omega0=964.0, n_orbits=3)
     args.update(kw)
     with pytest.raises(ValueError) as exc:

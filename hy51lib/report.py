@@ -258,6 +258,17 @@ def write_reproduction(root=None, mode="paper", path=None):
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
     lines += ["", "Summary: " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())), ""]
+    timing = []
+    for sec in sorted({r["section"] for r in rows}):
+        doc = load_results(sec, mode, root)
+        if doc is not None:
+            meta = doc.get("_meta", {})
+            timing.append(f"| {sec} | {_fmt(doc.get('wall_seconds'))} | {meta.get('cores', '—')} "
+                          f"| {meta.get('commit') or '—'} | {meta.get('date', '—')} |")
+    if timing:
+        lines += ["## Runs behind these numbers", "",
+                  "| section | wall time (s) | cores | commit | date |", "|---|---|---|---|---|",
+                  *timing, ""]
     notes = [r for r in rows if r.get("note")]
     if notes:
         lines += ["## Notes", ""]

@@ -25,7 +25,7 @@ from .report import paths, project_root, write_reproduction
 __all__ = ["SECTIONS", "ci_parameters", "execute", "main"]
 
 #: The paper's sections, in the order their notebooks run.
-SECTIONS = ("switching", "jumping", "island964", "chain", "sigma_e", "euler3d", "captures")
+SECTIONS = ("switching", "jumping", "island964", "chain", "atlas", "sigma_e", "euler3d", "captures")
 
 
 def available_sections(root=None):

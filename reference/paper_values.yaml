@@ -29,6 +29,13 @@ rows:
   # --- chain (Fig. 4) -------------------------------------------------------------
   - {section: chain, key: n_resonances, where: "Fig. 4", quantity: "adjacent sidewise half-integer resonances mapped", paper: 3, compare: equal}
   - {section: chain, key: all_sidewise, where: "Fig. 4", quantity: "all sidewise (θ ≈ π/2) with κ:2", paper: true, compare: bool}
+  # --- atlas (beyond the paper: every island on 4 lines, 950-1100 n) ---------------
+  - {section: atlas, key: n_islands, where: "atlas", quantity: "islands on θ_ap ∈ {0, π/4, π/2, 3π/4}, 950–1100 n", paper: null, compare: info}
+  - {section: atlas, key: n_regular, where: "atlas", quantity: "regular islands", paper: null, compare: info}
+  - {section: atlas, key: n_switching, where: "atlas", quantity: "switching islands", paper: null, compare: info}
+  - {section: atlas, key: n_jumping, where: "atlas", quantity: "jumping islands (period-doubled centres)", paper: null, compare: info}
+  - {section: atlas, key: lowest_regular_elliptic_sidewise_n, where: "atlas, §2", quantity: "lowest sidewise κ:2 island with a stable centre (n; cf. lowest end state 963.5 n)", paper: null, compare: info}
+  - {section: atlas, key: captures_on_catalogue_fraction, where: "atlas, §2", quantity: "captures end states on a catalogued island", paper: null, compare: info}
   # --- sigma_e (Fig. 5) -----------------------------------------------------------
   - {section: sigma_e, key: hy51_stable, where: "Fig. 5", quantity: "HY51 (σ = 0.2) on the stable side", paper: true, compare: bool}
   - {section: sigma_e, key: sigma_crit_at_hy51_e, where: "Fig. 5", quantity: "boundary σ at e = 0.9684 (just above 0.2)", paper: 0.2, compare: at_least}

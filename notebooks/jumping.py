@@ -52,10 +52,11 @@ t_start = time.perf_counter()
 
 # %%
 key = dict(section=SECTION, theta0=theta0, omega0=omega0, n_orbits=n_orbits, rtol=rtol,
-           atol=atol, body=HY51, integrator=INTEGRATOR_VERSION)
+           atol=atol, body=HY51, integrator=INTEGRATOR_VERSION, notebook_version=2)
 
 
 def compute():
+    planar.aphelion_section(theta0, omega0, 1, HY51, rtol=rtol, atol=atol)  # load kernels first
     t0 = time.perf_counter()
     th, om, tp, op = planar.aphelion_section(theta0, omega0, n_orbits, HY51, rtol=rtol,
                                              atol=atol, perihelia=True)

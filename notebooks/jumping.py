@@ -30,7 +30,7 @@ mode = "paper"
 theta0 = 1.5707963267948966   # π/2, rad: the paper's start
 omega0 = 958.57923            # units of n
 n_orbits = 80
-rtol = 1e-12
+rtol = 1e-13                  # the Taylor kernel's tolerance (its default)
 atol = 1e-12
 
 # %%
@@ -40,8 +40,7 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hy51lib import HY51, classify, planar, report, store
-from hy51lib.integrate import INTEGRATOR_VERSION
+from hy51lib import HY51, classify, direct, planar, report, store
 
 SECTION = "jumping"
 P = report.paths(mode)
@@ -51,20 +50,8 @@ t_start = time.perf_counter()
 # ## Compute (cached on disk by a hash of every input)
 
 # %%
-key = dict(section=SECTION, theta0=theta0, omega0=omega0, n_orbits=n_orbits, rtol=rtol,
-           atol=atol, body=HY51, integrator=INTEGRATOR_VERSION, notebook_version=2)
-
-
-def compute():
-    planar.aphelion_section(theta0, omega0, 1, HY51, rtol=rtol, atol=atol)  # load kernels first
-    t0 = time.perf_counter()
-    th, om, tp, op = planar.aphelion_section(theta0, omega0, n_orbits, HY51, rtol=rtol,
-                                             atol=atol, perihelia=True)
-    return dict(theta_ap=th, omega_ap=om, theta_peri=tp, omega_peri=op,
-                seconds=time.perf_counter() - t0)
-
-
-data = store.memo(P["cache"], SECTION, key, compute)
+data = direct.apse_run(theta0, omega0, n_orbits, HY51, rtol=rtol, atol=atol,
+                       cache_dir=P["cache"], name=SECTION)
 verdict = classify.classify(data["theta_ap"], data["omega_ap"], data["theta_peri"],
                             data["omega_peri"])
 verdict

@@ -263,12 +263,15 @@ def write_reproduction(root=None, mode="paper", path=None):
         doc = load_results(sec, mode, root)
         if doc is not None:
             meta = doc.get("_meta", {})
-            timing.append(f"| {sec} | {_fmt(doc.get('wall_seconds'))} | {meta.get('cores', '—')} "
+            timing.append(f"| {sec} | {_fmt(doc.get('wall_seconds'))} | "
+                          f"{_fmt(doc.get('compute_wall_seconds'))} | {meta.get('cores', '—')} "
                           f"| {meta.get('commit') or '—'} | {meta.get('date', '—')} |")
     if timing:
         lines += ["## Runs behind these numbers", "",
-                  "| section | wall time (s) | cores | commit | date |", "|---|---|---|---|---|",
-                  *timing, ""]
+                  "Wall time of the last notebook run (short when it reloaded cached results) "
+                  "and, where the section records it, of the computation behind them.", "",
+                  "| section | last run (s) | computation (s) | cores | commit | date |",
+                  "|---|---|---|---|---|---|", *timing, ""]
     notes = [r for r in rows if r.get("note")]
     if notes:
         lines += ["## Notes", ""]

@@ -251,6 +251,8 @@ def write_reproduction(root=None, mode="paper", path=None):
                                             f"{r.get('compare')} {tol}"))
         if r.get("compare") in ("equal", "bool", "info"):
             tol_txt = r.get("compare")
+        elif r.get("compare") in ("at_least", "at_most"):
+            tol_txt = "≥ paper" if r["compare"] == "at_least" else "≤ paper"
         lines.append(f"| {r['where']} | {r['quantity']} (`{r['section']}.{r['key']}`) | "
                      f"{_fmt(r.get('paper'))} | {_fmt(r['ours'])} | {r['difference']} | "
                      f"{tol_txt} | {r['status']} |")

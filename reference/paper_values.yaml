@@ -25,7 +25,7 @@ rows:
   - {section: island964, key: half_width_theta_rad, where: "Fig. 3", quantity: "964:1 half-width in θ (rad)", paper: 0.21, compare: abs, tolerance: 0.03}
   - {section: island964, key: half_width_omega_n, where: "Fig. 3", quantity: "964:1 half-width in ω (n)", paper: 0.17, compare: abs, tolerance: 0.03}
   - {section: island964, key: kind, where: "Fig. 3", quantity: "kind", paper: "regular aligned", compare: equal}
-  - {section: island964, key: escape_kick_n_per_orbit, where: "§3", quantity: "kick per orbit that removes the body from 964:1 (n)", paper: 0.17, compare: factor, tolerance: 2.0}
+  - {section: island964, key: escape_kick_n_per_orbit, where: "§3", quantity: "kick per orbit that removes the body from 964:1 (n)", paper: 0.17, compare: factor, tolerance: 2.0, note: "the paper infers 0.17 n from the island's half-width in ω at aphelion; a constant change of ω applied at every perihelion, measured here by bisection, ends the resonance at less than half that (a single kick at the first perihelion already at ≈ 0.067 n)"}
   # --- chain (Fig. 4) -------------------------------------------------------------
   - {section: chain, key: n_resonances, where: "Fig. 4", quantity: "adjacent sidewise half-integer resonances mapped", paper: 3, compare: equal}
   - {section: chain, key: all_sidewise, where: "Fig. 4", quantity: "all sidewise (θ ≈ π/2) with κ:2", paper: true, compare: bool}
@@ -58,5 +58,5 @@ rows:
   - {section: euler3d, key: n_orbits, where: "Fig. 8", quantity: "orbits integrated", paper: 300, compare: equal}
   - {section: euler3d, key: stable, where: "Fig. 8", quantity: "964:1 stable in 3D", paper: true, compare: bool}
   - {section: euler3d, key: omega3_libration_n, where: "Fig. 8", quantity: "free libration of Ω3 (n)", paper: 0.024, compare: factor, tolerance: 1.5}
-  - {section: euler3d, key: pitch_libration_rad, where: "Fig. 8", quantity: "free libration of the pitch (rad)", paper: 0.02, compare: factor, tolerance: 1.5}
+  - {section: euler3d, key: pitch_libration_rad, where: "Fig. 8", quantity: "free libration of the pitch (rad)", paper: 0.02, compare: factor, tolerance: 1.5, note: "the paper does not give its angle sequence; ours (x-y'-z'' Cardan, documented in hy51lib/euler3d.py) calls the middle angle y2 the pitch (0.0145 rad); the other tilt, the roll y1, librates by 0.0215 rad, closer to the paper's 0.02"}
   - {section: euler3d, key: escape_orbits, where: "§5", quantity: "larger deviations spin out within (orbits)", paper: 200, compare: factor, tolerance: 2.0, note: "the paper's claim is tested, not matched: see euler3d.json escape_search"}

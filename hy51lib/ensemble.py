@@ -108,9 +108,12 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
     if checkpoint_dir is not None:
         if job_key is None:
             raise ValueError("job_key is required with checkpoint_dir")
-        name = getattr(fn, "__qualname__", repr(fn))
+        # A functools.partial has no qualified name and its repr holds a memory address;
+        # name it by its function (job_key must capture the bound arguments).
+        base = getattr(fn, "func", fn)
+        name = getattr(base, "__qualname__", type(base).__qualname__)
         ckdir = Path(checkpoint_dir) / stable_hash(
-            {"job": job_key, "fn": f"{getattr(fn, '__module__', '')}.{name}", "n": n,
+            {"job": job_key, "fn": f"{getattr(base, '__module__', '')}.{name}", "n": n,
              "batch_size": batch_size})
         ckdir.mkdir(parents=True, exist_ok=True)
         for bi, (lo, hi) in enumerate(bounds):

@@ -1,0 +1,209 @@
+import math
+
+import numpy as np
+import pytest
+
+from hy51lib import HY51, classify, fastmap, planar, tables
+from hy51lib.fastmap import CaptureDetector, capture_update
+from hy51lib.tables import Band, GridSpec, Table
+
+
+def synthetic(spec, f):
+    vals = []
+    for b in spec.bands:
+        W, PH = np.meshgrid(b.omegas(), b.phis(), indexing="ij")
+        vals.append(f(W, PH))
+    return Table(spec, HY51, vals)
+
+
+# A chaotic-looking synthetic map over two bands (values are not physics).
+SPEC = GridSpec((Band(0.0, 60.0, 0.5, 16), Band(50.0, 200.0, 1.0, 12)))
+
+
+def kicks(W, PH):
+    return (3.0 * np.exp(-W / 80.0) * np.sin(2 * PH + 0.05 * W) - 0.002 * (W - 100.0),
+            0.05 * np.cos(2 * PH) * np.exp(-W / 60.0))
+
+
+def kernel_phi(th, w):
+    """φ = (θ + π w) mod π exactly as the kernel rounds it."""
+    phi = th + math.pi * w
+    return phi - math.pi * math.floor(phi * (1.0 / math.pi))
+
+
+@pytest.fixture(scope="module")
+def table():
+    return synthetic(SPEC, kicks)
+
+
+# --------------------------------------------------------------------------- detector
+
+def test_capture_update_semantics():
+    """The published detector: the centre moves only while the spin is out of the band."""
+    band, rate, quiet = 2.0, 0.1, 5
+    c, on, cap = capture_update(10.0, 0, 1, 11.5, band, rate, quiet)
+    assert (c, on, cap) == (10.0, 0, False)              # inside: the centre stays
+    c, on, cap = capture_update(10.0, 0, 3, 12.5, band, rate, quiet)
+    assert c == pytest.approx(10.1) and on == 4 and not cap   # outside: step, new run at 4
+    c, on, cap = capture_update(10.0, 0, 3, 7.0, band, rate, quiet)
+    assert c == pytest.approx(9.9) and on == 4 and not cap
+    c, on, cap = capture_update(12.5, 4, 8, 12.0, band, rate, quiet)
+    assert not cap and on == 4                           # 8 - 4 < quiet
+    c, on, cap = capture_update(12.5, 4, 9, 12.0, band, rate, quiet)
+    assert cap and on == 4                               # 9 - 4 >= quiet
+
+
+def test_slow_drift_is_not_a_capture():
+    """A steady drift of 0.01 n per orbit leaves any fixed ±2 n band: never captured,
+    although it is slower than the centre's step (0.024 n per orbit)."""
+    spec = GridSpec((Band(0.0, 200.0, 1.0, 8),))
+    t = synthetic(spec, lambda W, P: (0.01 + 0 * W, 0 * W))
+    r = fastmap.walk(t, 0.0, 10.0, 15_000, CaptureDetector(quiet_orbits=1000))
+    assert r.reason == "max_orbits"
+
+
+def test_detector_defaults_follow_physics_md():
+    d = CaptureDetector()
+    assert d.band_n == 2.0 and d.quiet_orbits == 200_000
+    n = 2 * math.pi / (4.17 * 365.25)
+    assert d.rate_n(HY51) == pytest.approx(1e-4 / n, rel=1e-12)
+    assert d.rate_n(HY51) == pytest.approx(0.024241, rel=1e-4)
+    with pytest.raises(ValueError):
+        CaptureDetector(band_n=0)
+    with pytest.raises(ValueError):
+        CaptureDetector(quiet_orbits=0)
+
+
+def test_free_rotation_is_captured_at_once():
+    spec = GridSpec((Band(0.0, 20.0, 1.0, 8),))
+    t = synthetic(spec, lambda W, P: (0 * W, 0 * W))
+    r = fastmap.walk(t, 0.3, 7.25, 10_000, CaptureDetector(quiet_orbits=500), keep=50)
+    assert r.reason == "captured" and r.capture_orbit == 0 and r.n_orbits == 500
+    assert r.omega == 7.25 and r.omega_min == r.omega_max == 7.25
+    # θ advances by 2π w per orbit; last_theta is unwrapped, of K + 1 aphelia
+    assert r.last_theta.size == 51
+    assert np.allclose(np.diff(r.last_theta), 2 * math.pi * 7.25, rtol=0, atol=1e-9)
+    assert r.theta == pytest.approx((0.3 + 500 * 2 * math.pi * 7.25) % math.pi, abs=1e-8)
+
+
+def test_leaving_the_table_stops_never_extrapolates():
+    spec = GridSpec((Band(0.0, 20.0, 1.0, 8),))
+    t = synthetic(spec, lambda W, P: (0.7 + 0 * W, 0 * W))
+    r = fastmap.walk(t, 0.0, 1.0, 10_000, CaptureDetector(band_n=0.1, quiet_orbits=10**6))
+    assert r.reason == "left_table" and r.n_orbits == 28 and r.omega > 20.0
+    assert r.omega_max == r.omega                       # the last state, just outside
+    with pytest.warns(UserWarning, match="left the table"):
+        th, om, k = fastmap.iterate(t, 0.0, 1.0, 100)
+    assert om.size == 28 and np.all(om <= 20.0)
+    r0 = fastmap.walk(t, 0.0, 25.0, 10)                 # starts outside
+    assert r0.reason == "left_table" and r0.n_orbits == 0
+
+
+# --------------------------------------------------------------------------- the map itself
+
+def test_one_step_is_the_map_of_physics_md(table):
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        th, w = rng.uniform(0, math.pi), rng.uniform(10, 190)
+        thv, omv, _ = fastmap.iterate(table, th, w, 1)
+        phi = kernel_phi(th, w)
+        dw, dphi = table.evaluate(w, phi)
+        assert omv[1] == w + dw                          # bit for bit (same arithmetic)
+        expect = (th + math.pi * (w + omv[1]) + dphi) % math.pi
+        assert abs(thv[1] - expect) < 1e-9
+
+
+def test_iterate_walk_and_lanes_are_the_same_trajectory(table):
+    det = CaptureDetector(quiet_orbits=10**9)
+    th0, w0 = 1.234, 37.5
+    th, om, k = fastmap.iterate(table, th0, w0, 20_000)
+    r = fastmap.walk(table, th0, w0, 20_000, det, keep=100)
+    assert r.reason == "max_orbits" and r.n_orbits == 20_000
+    assert r.omega == om[-1] and r.theta == th[-1]
+    assert np.array_equal(r.last_omega, om[-101:])
+    assert np.allclose(np.mod(r.last_theta, math.pi), th[-101:], atol=1e-6)
+    assert r.omega_min == om.min() and r.omega_max == om.max()
+    # decimated recording: the same states
+    th2, om2, k2 = fastmap.iterate(table, th0, w0, 20_000, stride=7, start=3)
+    assert np.array_equal(k2, np.arange(3, 20_001, 7)) and np.array_equal(om2, om[3::7])
+    # lanes: interleaving does not change any trajectory
+    rng = np.random.default_rng(0)
+    ths, ws = rng.uniform(0, math.pi, 9), rng.uniform(0, 150, 9)
+    one = [fastmap.walk(table, a, b, 5_000, CaptureDetector(quiet_orbits=300), keep=20)
+           for a, b in zip(ths, ws)]
+    for lanes in (1, 3, 4, 16):
+        many = fastmap.walk_many(table, ths, ws, 5_000, CaptureDetector(quiet_orbits=300),
+                                 keep=20, lanes=lanes)
+        for a, b in zip(one, many):
+            assert (a.omega, a.theta, a.n_orbits, a.reason, a.capture_orbit) == \
+                   (b.omega, b.theta, b.n_orbits, b.reason, b.capture_orbit)
+            assert np.array_equal(a.last_omega, b.last_omega)
+
+
+def test_eval_copy_in_the_kernel_matches_tables(table):
+    """fastmap carries a copy of tables.eval_packed: they must agree bit for bit,
+    including inside the blend zone of two bands."""
+    rng = np.random.default_rng(5)
+    w = np.concatenate([rng.uniform(10, 190, 300), rng.uniform(50, 60, 300)])
+    th = rng.uniform(0, math.pi, w.size)
+    for a, b in zip(th, w):
+        _, om, _ = fastmap.iterate(table, a, b, 1)
+        d, _ = table.evaluate(b, kernel_phi(a, b))
+        assert om[1] == b + d
+
+
+def test_inputs_are_validated(table):
+    with pytest.raises(ValueError):
+        fastmap.iterate(table, 0.0, 500.0, 10)
+    with pytest.raises(ValueError):
+        fastmap.walk(table, float("nan"), 10.0, 10)
+    with pytest.raises(ValueError):
+        fastmap.walk(table, 0.0, 10.0, 0)
+    with pytest.raises(ValueError):
+        fastmap.walk("table", 0.0, 10.0, 10)
+    with pytest.raises(ValueError):
+        fastmap.run_ensemble(table, 4, 10, omega_range=(0, 500))
+
+
+# --------------------------------------------------------------------------- against the ODE
+
+@pytest.fixture(scope="module")
+def table964(tmp_path_factory):
+    spec = GridSpec((Band(958.0, 970.0, 0.25, 16),), rtol=1e-12, atol=1e-12)
+    return tables.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path_factory.mktemp("t"),
+                                progress=False, verbose=False)
+
+
+def test_map_step_against_direct_integration(table964):
+    rng = np.random.default_rng(7)
+    p = planar._kernel_params(HY51)
+    for _ in range(20):
+        th, w = rng.uniform(0, math.pi), rng.uniform(959, 969)
+        thv, omv, _ = fastmap.iterate(table964, th, w, 1)
+        th1, w1, st = planar.one_orbit(th, w, p, 1e-12, 1e-12, 10_000_000)
+        assert abs(omv[1] - w1) < 2e-5
+        d = (thv[1] - th1) % math.pi
+        assert min(d, math.pi - d) < 2e-4
+
+
+def test_964_resonance_is_captured_and_classified(table964):
+    # aligned 964:1: θ_ap ≈ 0, ω_ap ≈ 964 n is inside the island (paper Fig. 3)
+    r = fastmap.walk(table964, 0.0, 964.0, 50_000, CaptureDetector(quiet_orbits=20_000),
+                     keep=400)
+    assert r.reason == "captured" and r.capture_orbit == 0
+    assert 963.5 < r.omega_min and r.omega_max < 964.5
+    c = classify.classify(r.last_theta, r.last_omega)
+    assert c.kind == "regular" and c.commensurability == "964:1"
+    assert c.orientation == "aligned"
+
+
+def test_area_preservation_of_the_tabulated_map(table964):
+    """The exact aphelion map preserves area; the table's does to its accuracy."""
+    spec = GridSpec((Band(0.0, 20.0, 0.25, 32),))
+    std = synthetic(spec, lambda W, P: (0.3 * np.sin(2 * P) + 0 * W, 0 * W))   # standard-map form
+    rng = np.random.default_rng(4)
+    w, ph = rng.uniform(2, 18, 200), rng.uniform(0, math.pi, 200)
+    assert np.max(np.abs(tables.map_jacobian_det(std, w, ph) - 1)) < 1e-4
+    w, ph = rng.uniform(959, 969, 200), rng.uniform(0, math.pi, 200)
+    d = tables.map_jacobian_det(table964, w, ph) - 1
+    assert np.sqrt(np.mean(d ** 2)) < 1e-3

@@ -440,6 +440,9 @@ stats["omega_max_trial_median_n"] = float(np.median(ens["omega_max"]))
 n_cap = max(int(np.sum(captured)), 1)
 stats["regular_fraction_of_captured"] = float(np.sum(is_reg) / n_cap)
 stats["named_fraction_of_captured"] = float(np.sum(np.isin(kind, ["regular", "switching", "jumping"])) / n_cap)
+# Final aphelion states of the captured walks, for the atlas's cross-check.
+stats["end_states"] = {"theta_ap_rad": [float(x) for x in np.mod(ens["theta"][cap_idx], math.pi)],
+                       "omega_ap_n": [float(x) for x in ens["omega"][cap_idx]]}
 stats["ode_confirmed_fraction"] = float(np.mean(conf["confirmed"])) if cap_idx.size else None
 stats["ode_in_band_fraction"] = float(np.mean(conf["inside"])) if cap_idx.size else None
 stats["ode_same_class_fraction"] = float(np.mean(conf["same_class"])) if cap_idx.size else None

@@ -19,6 +19,8 @@ rows:
   - {section: captures, key: omega_min_n, where: "§2, Fig. 1", quantity: "chaotic range, lower end (n)", paper: 12, compare: factor, tolerance: 1.5}
   - {section: captures, key: omega_max_n, where: "§2, Fig. 1", quantity: "chaotic range, upper end (n)", paper: 1100, compare: factor, tolerance: 1.1}
   - {section: captures, key: example_capture_orbits, where: "Fig. 1", quantity: "example walk captured after (orbits)", paper: 7.92e6, compare: info, note: "a different random walk: the paper's seed is not published, so only the character (chaotic, then captured) is comparable"}
+  - {section: captures, key: escaped_after_capture_fraction, where: "§2", quantity: "captured walks that leave their band within 1e7 more map orbits", paper: 0.0, compare: info, note: "the paper does not test permanence; a capture declared by the published detector is not always a resonance of the map"}
+  - {section: captures, key: convergence_fraction_captured_range, where: "§2", quantity: "fraction captured by 5e7 orbits across table grids (convergence study)", paper: null, compare: info, note: "capture statistics track the table's area-preservation error (det J - 1), not its value error: coarser grids capture 3-5x more often; see captures.json convergence"}
   - {section: captures, key: ode_confirmed_fraction, where: "§3", quantity: "end states confirmed by direct integration", paper: 1.0, compare: abs, tolerance: 0.1}
   # --- island964 (Fig. 3) ---------------------------------------------------------
   - {section: island964, key: center_omega_n, where: "Fig. 3", quantity: "964:1 island centre (n)", paper: 964.0, compare: abs, tolerance: 0.05}

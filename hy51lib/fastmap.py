@@ -54,7 +54,7 @@ import numpy as np
 from numba import njit
 
 from .body import HY51, check_finite, check_n_orbits
-from .tables import HEADER, Table
+from .tables import HEADER, Table, bspline_weights
 
 __all__ = ["CaptureDetector", "WalkResult", "capture_update", "iterate", "walk", "walk_many",
            "random_initial", "initial_states", "run_ensemble", "trial_group", "REASONS",
@@ -279,20 +279,8 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
                 if j >= nphi:
                     j = nphi - 1
                 s = v - j
-                t2 = t * t
-                t3 = t2 * t
-                mt = 1.0 - t
-                a0 = mt * mt * mt * (1.0 / 6.0)
-                a3 = t3 * (1.0 / 6.0)
-                a1 = 0.5 * t3 - t2 + (2.0 / 3.0)
-                a2 = 1.0 - a0 - a1 - a3
-                s2 = s * s
-                s3 = s2 * s
-                ms = 1.0 - s
-                b0 = ms * ms * ms * (1.0 / 6.0)
-                b3 = s3 * (1.0 / 6.0)
-                b1 = 0.5 * s3 - s2 + (2.0 / 3.0)
-                b2 = 1.0 - b0 - b1 - b3
+                a0, a1, a2, a3 = bspline_weights(t)
+                b0, b1, b2, b3 = bspline_weights(s)
                 row = np.uint64(itab[h + _U6])
                 k = np.uint64(itab[h + _U5] + i * itab[h + _U6] + 2 * j)
                 c00 = b0 * tab[k] + b1 * tab[k + _U2] + b2 * tab[k + _U4] + b3 * tab[k + _U6]

@@ -223,6 +223,23 @@ GRIDS = {
 
 # ----------------------------------------------------------------------------- kernels
 
+@njit(inline="always", nogil=True)
+def bspline_weights(t):
+    """Uniform cubic B-spline weights at fraction ``t`` in [0, 1) of a cell (they sum to 1).
+
+    Written out (not a loop) because the fast map evaluates 2 x 4 of them per orbit;
+    ``inline="always"`` puts them into the caller's IR, so sharing costs nothing.
+    """
+    t2 = t * t
+    t3 = t2 * t
+    mt = 1.0 - t
+    w0 = mt * mt * mt * (1.0 / 6.0)
+    w3 = t3 * (1.0 / 6.0)
+    w1 = 0.5 * t3 - t2 + (2.0 / 3.0)
+    w2 = 1.0 - w0 - w1 - w3
+    return w0, w1, w2, w3
+
+
 @njit(cache=True, nogil=True)
 def _fill_row(w, n_phi, p, rtol, atol, dw, dphi):
     """dω and δφ at (w, j π / n_phi), j < n_phi, by direct integration; worst status."""
@@ -298,21 +315,8 @@ def eval_packed(tab, w, phi):
         if j >= nphi:
             j = nphi - 1
         s = v - j
-        # uniform cubic B-spline weights (they sum to 1)
-        t2 = t * t
-        t3 = t2 * t
-        mt = 1.0 - t
-        a0 = mt * mt * mt * (1.0 / 6.0)
-        a3 = t3 * (1.0 / 6.0)
-        a1 = 0.5 * t3 - t2 + (2.0 / 3.0)
-        a2 = 1.0 - a0 - a1 - a3
-        s2 = s * s
-        s3 = s2 * s
-        ms = 1.0 - s
-        b0 = ms * ms * ms * (1.0 / 6.0)
-        b3 = s3 * (1.0 / 6.0)
-        b1 = 0.5 * s3 - s2 + (2.0 / 3.0)
-        b2 = 1.0 - b0 - b1 - b3
+        a0, a1, a2, a3 = bspline_weights(t)
+        b0, b1, b2, b3 = bspline_weights(s)
         row = int(tab[h + 6])
         k = int(tab[h + 5]) + i * row + 2 * j
         c00 = b0 * tab[k] + b1 * tab[k + 2] + b2 * tab[k + 4] + b3 * tab[k + 6]

@@ -5,7 +5,7 @@ error after ``N_ORBITS`` orbits against a reference is set against the best-of-
 ``REPEATS`` time per orbit, for
 
 * heyoka.py ``taylor_adaptive`` in E (compact_mode=False), tol in ``HEYOKA_TOLS``;
-* our DOP853 (``planar.integrate_stops``), rtol = atol in ``DOP853_TOLS``;
+* our DOP853 (``planar.integrate_stops_dop853``, torque-phase step cap), rtol = atol in ``DOP853_TOLS``;
 * our Taylor kernel (``taylor.taylor_stops``, default order), tol in ``TAYLOR_TOLS``.
 
 Error: max(|dtheta| [rad], |dw| [n]) after the last orbit (the headline metric); the
@@ -159,8 +159,8 @@ def make_runners(w0, stops, tols, kind):
     for tol in tols["dop853"]:
         def run(tol=tol):
             out = np.empty((stops.size, 2))
-            st, done, steps = planar.integrate_stops(THETA0, w0, -math.pi, stops, p_dop,
-                                                     tol, tol, MAX_STEPS, out)
+            st, done, steps = planar.integrate_stops_dop853(THETA0, w0, -math.pi, stops,
+                                                            p_dop, tol, tol, MAX_STEPS, out)
             assert st == 0, st
             return out, steps
         runners.append(("dop853", tol, run))
@@ -256,7 +256,7 @@ def plot(blocks, path_base, clock_label="CPU"):
     nrow = (n + ncol - 1) // ncol
     fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 4.2 * nrow), squeeze=False)
     style = {"heyoka": ("C0", "o", "heyoka taylor_adaptive"),
-             "dop853": ("C1", "s", "DOP853 (planar.integrate_stops)"),
+             "dop853": ("C1", "s", "DOP853 (planar.integrate_stops_dop853)"),
              "taylor": ("C2", "^", "Taylor (taylor.taylor_stops)")}
     for ax, block in zip(axes.ravel(), blocks):
         for name, (color, marker, label) in style.items():

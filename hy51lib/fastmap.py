@@ -166,6 +166,43 @@ def _theta_of(phi, w):
     return np.where((th >= math.pi) | (th < 0.0), 0.0, th)
 
 
+@njit(nogil=True, inline="always")
+def _fill_lane(l, nxt, th0, w0, wmin, wmax, ring_ph, ring_w, out_f, out_i, l_tr, l_ph, l_w,
+               l_c, l_on, l_k, l_lo, l_hi, l_sl):
+    """Start the next trial (from ``nxt`` on) that begins inside the table in lane ``l``.
+
+    Trials that start outside the table are finished on the spot (``left_table``).
+    Returns the next unstarted trial index and whether the lane got one.
+    """
+    n = th0.size
+    while nxt < n:
+        tr = nxt
+        nxt += 1
+        ph_0 = _phi_of(th0[tr], w0[tr])
+        ring_ph[tr, 0] = ph_0
+        ring_w[tr, 0] = w0[tr]
+        out_f[tr, 0] = w0[tr]
+        out_f[tr, 1] = w0[tr]
+        out_f[tr, 2] = ph_0
+        out_f[tr, 3] = w0[tr]
+        if w0[tr] >= wmin and w0[tr] <= wmax:
+            l_tr[l] = tr
+            l_ph[l] = ph_0
+            l_w[l] = w0[tr]
+            l_c[l] = w0[tr]
+            l_on[l] = 0
+            l_k[l] = 0
+            l_lo[l] = w0[tr]
+            l_hi[l] = w0[tr]
+            l_sl[l] = 0
+            return nxt, True
+        out_i[tr, 0] = 0
+        out_i[tr, 1] = REASON_LEFT_TABLE
+        out_i[tr, 2] = -1
+        out_i[tr, 3] = 0
+    return nxt, False
+
+
 @njit(cache=True, nogil=True)
 def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_lanes,
                ring_ph, ring_w, ring_dth, out_i, out_f, rec_start, rec_stride, rec_ph, rec_w):
@@ -219,32 +256,10 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
     active = 0
     for l in range(L):
         # fill the lane with the next trial that starts inside the table
-        while nxt < n:
-            tr = nxt
-            nxt += 1
-            ph_0 = _phi_of(th0[tr], w0[tr])
-            ring_ph[tr, 0] = ph_0
-            ring_w[tr, 0] = w0[tr]
-            out_f[tr, 0] = w0[tr]
-            out_f[tr, 1] = w0[tr]
-            out_f[tr, 2] = ph_0
-            out_f[tr, 3] = w0[tr]
-            if w0[tr] >= wmin and w0[tr] <= wmax:
-                l_tr[l] = tr
-                l_ph[l] = ph_0
-                l_w[l] = w0[tr]
-                l_c[l] = w0[tr]
-                l_on[l] = 0
-                l_k[l] = 0
-                l_lo[l] = w0[tr]
-                l_hi[l] = w0[tr]
-                l_sl[l] = 0
-                active += 1
-                break
-            out_i[tr, 0] = 0
-            out_i[tr, 1] = REASON_LEFT_TABLE
-            out_i[tr, 2] = -1
-            out_i[tr, 3] = 0
+        nxt, started = _fill_lane(l, nxt, th0, w0, wmin, wmax, ring_ph, ring_w, out_f, out_i,
+                                  l_tr, l_ph, l_w, l_c, l_on, l_k, l_lo, l_hi, l_sl)
+        if started:
+            active += 1
     # Hot loop: indices are unsigned (np.uint64) so that numba emits no negative-index
     # wraparound code for the ~60 array accesses per orbit (a third of the time).
     while active > 0:
@@ -356,32 +371,10 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
             out_f[tr, 3] = w1
             l_tr[l] = -1
             active -= 1
-            while nxt < n:
-                tr = nxt
-                nxt += 1
-                ph_0 = _phi_of(th0[tr], w0[tr])
-                ring_ph[tr, 0] = ph_0
-                ring_w[tr, 0] = w0[tr]
-                out_f[tr, 0] = w0[tr]
-                out_f[tr, 1] = w0[tr]
-                out_f[tr, 2] = ph_0
-                out_f[tr, 3] = w0[tr]
-                if w0[tr] >= wmin and w0[tr] <= wmax:
-                    l_tr[l] = tr
-                    l_ph[l] = ph_0
-                    l_w[l] = w0[tr]
-                    l_c[l] = w0[tr]
-                    l_on[l] = 0
-                    l_k[l] = 0
-                    l_lo[l] = w0[tr]
-                    l_hi[l] = w0[tr]
-                    l_sl[l] = 0
-                    active += 1
-                    break
-                out_i[tr, 0] = 0
-                out_i[tr, 1] = REASON_LEFT_TABLE
-                out_i[tr, 2] = -1
-                out_i[tr, 3] = 0
+            nxt, started = _fill_lane(l, nxt, th0, w0, wmin, wmax, ring_ph, ring_w, out_f, out_i,
+                                      l_tr, l_ph, l_w, l_c, l_on, l_k, l_lo, l_hi, l_sl)
+            if started:
+                active += 1
     return m_rec
 
 

@@ -71,9 +71,9 @@ def test_interior_stops_against_heyoka(heyoka_ref):
 def test_three_orbits_against_dop853():
     stops = np.array([math.pi, 3.0 * math.pi, 5.0 * math.pi])
     out = np.empty((3, 2))
-    status, done, steps = planar.integrate_stops(math.pi, 964.0, -math.pi, stops,
-                                                 planar._kernel_params(HY51), 1e-13, 1e-13,
-                                                 10**8, out)
+    status, done, steps = planar.integrate_stops_dop853(math.pi, 964.0, -math.pi, stops,
+                                                        planar.kernel_params(HY51), 1e-13,
+                                                        1e-13, 10**8, out)
     assert status == STATUS_OK
     ours = run_taylor(math.pi, 964.0, stops)
     np.testing.assert_allclose(ours, out, rtol=0.0, atol=1e-8)

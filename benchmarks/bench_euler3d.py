@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from hy51lib import HY51_3D, euler3d, planar
+from hy51lib import HY51_3D, euler3d, peers, planar
 
 ANGLES0 = (-0.01, -0.01, math.pi)
 OMEGA0 = (0.01, -0.005, 964.0)
@@ -28,24 +28,7 @@ ROUNDS = 5
 
 
 def heyoka_integrator(body, tol):
-    import heyoka as hy
-    A, B, C = body.moments
-    e = body.e
-    R = [[hy.make_vars(f"r{i}{j}") for j in range(3)] for i in range(3)]
-    w1, w2, w3 = hy.make_vars("w1", "w2", "w3")
-    E = hy.kepE(e, hy.time)
-    cE, sE = hy.cos(E), hy.sin(E)
-    rho = 1 - e * cE
-    c, s = (cE - e) / rho, math.sqrt(1 - e * e) * sE / rho
-    v = [R[0][i] * c + R[1][i] * s for i in range(3)]
-    g = 3.0 / (rho * rho * rho)
-    W = [[None, -w3, w2], [w3, None, -w1], [-w2, w1, None]]
-    sys_ = [(R[i][j], hy.sum([R[i][k] * W[k][j] for k in range(3) if W[k][j] is not None]))
-            for i in range(3) for j in range(3)]
-    sys_ += [(w1, (B - C) / A * (w2 * w3 - g * v[1] * v[2])),
-             (w2, (C - A) / B * (w3 * w1 - g * v[2] * v[0])),
-             (w3, (A - B) / C * (w1 * w2 - g * v[0] * v[1]))]
-    return hy.taylor_adaptive(sys_, [0.0] * 12, time=-math.pi, tol=tol, compact_mode=False)
+    return peers.heyoka_euler3d(body, tol)
 
 
 def heyoka_run(ta, n_orbits):

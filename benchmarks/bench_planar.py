@@ -43,7 +43,7 @@ import time
 
 import numpy as np
 
-from hy51lib import HY51, planar, taylor
+from hy51lib import HY51, peers, planar, taylor
 
 N_ORBITS = 5
 REPEATS = 3
@@ -68,22 +68,7 @@ def heyoka_integrator(tol, fp_type=None):
     fp_type : type, optional
         ``np.longdouble`` for the extended-precision reference; default double.
     """
-    import heyoka as hy
-    e, sigma = HY51.e, HY51.sigma
-    sq = math.sqrt(1.0 - e * e)
-    th, w = hy.make_vars("th", "w")
-    E = hy.time
-    cE, sE = hy.cos(E), hy.sin(E)
-    rho = 1.0 - e * cE
-    x, s = cE - e, sq * sE
-    dw = -1.5 * sigma * (hy.sin(2.0 * th) * (x * x - s * s)
-                         - hy.cos(2.0 * th) * (2.0 * x * s)) / rho**4
-    sys_ = [(th, w * rho), (w, dw)]
-    if fp_type is None:
-        return hy.taylor_adaptive(sys_, [0.0, 0.0], time=-math.pi, tol=tol,
-                                  compact_mode=False)
-    return hy.taylor_adaptive(sys_, [fp_type(0), fp_type(0)], time=fp_type(-math.pi),
-                              tol=fp_type(tol), compact_mode=False, fp_type=fp_type)
+    return peers.heyoka_planar(HY51.e, HY51.sigma, tol, fp_type)
 
 
 def aphelia(n_orbits):

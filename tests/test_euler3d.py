@@ -113,31 +113,16 @@ def test_free_rigid_body_at_964():
 def _heyoka_time_domain(body, angles0, omega0, n_orbits, tol=1e-15):
     """Independent reference: heyoka Taylor integration in M = n t, rotation matrix R (9)
     and body rates (3), the Sun direction from heyoka's own Kepler solve kepE(e, M)."""
-    hy = pytest.importorskip("heyoka")
-    A, B, C = body.moments
-    e = body.e
-    R = [[hy.make_vars(f"r{i}{j}") for j in range(3)] for i in range(3)]
-    w1, w2, w3 = hy.make_vars("w1", "w2", "w3")
-    E = hy.kepE(e, hy.time)
-    cE, sE = hy.cos(E), hy.sin(E)
-    rho = 1 - e * cE
-    c, s = (cE - e) / rho, math.sqrt(1 - e * e) * sE / rho  # cos f, sin f
-    v = [R[0][i] * c + R[1][i] * s for i in range(3)]  # r_hat in body axes (up to sign)
-    g = 3.0 / (rho * rho * rho)  # 3 (a/r)^3
-    W = [[None, -w3, w2], [w3, None, -w1], [-w2, w1, None]]  # [w]x
-    sys = [(R[i][j], hy.sum([R[i][k] * W[k][j] for k in range(3) if W[k][j] is not None]))
-           for i in range(3) for j in range(3)]  # dR/dM = R [w]x
-    sys += [(w1, (B - C) / A * (w2 * w3 - g * v[1] * v[2])),
-            (w2, (C - A) / B * (w3 * w1 - g * v[2] * v[0])),
-            (w3, (A - B) / C * (w1 * w2 - g * v[0] * v[1]))]
+    pytest.importorskip("heyoka")
     # R_x(y1) R_y(y2) R_z(y3), built from elementary rotations (not from a quaternion).
     y1, y2, y3 = angles0
     Rx = np.array([[1, 0, 0], [0, math.cos(y1), -math.sin(y1)], [0, math.sin(y1), math.cos(y1)]])
     Ry = np.array([[math.cos(y2), 0, math.sin(y2)], [0, 1, 0], [-math.sin(y2), 0, math.cos(y2)]])
     Rz = np.array([[math.cos(y3), -math.sin(y3), 0], [math.sin(y3), math.cos(y3), 0], [0, 0, 1]])
     R0 = Rx @ Ry @ Rz
-    ta = hy.taylor_adaptive(sys, list(R0.ravel()) + list(omega0), time=-math.pi, tol=tol,
-                            compact_mode=False)
+    from hy51lib import peers
+    ta = peers.heyoka_euler3d(body, tol)
+    ta.state[:] = list(R0.ravel()) + list(omega0)
     grid = -math.pi + 2 * math.pi * np.arange(n_orbits + 1)
     res = ta.propagate_grid(grid, max_delta_t=0.5)
     out = res[-1]

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from hy51lib import HY51, planar, taylor
+from hy51lib import HY51, peers, planar, taylor
 from hy51lib.integrate import STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
 
 P = np.array([HY51.e, HY51.sigma, math.sqrt(1.0 - HY51.e ** 2)])
@@ -19,17 +19,8 @@ STATES = list(zip(THETA0S.tolist(), W0S))
 @pytest.fixture(scope="module")
 def heyoka_ref():
     """heyoka.py, the planar equation in E exactly as in planar.py, tol 1e-15, built once."""
-    hy = pytest.importorskip("heyoka")
-    e, sigma, sq = P
-    th, w = hy.make_vars("th", "w")
-    E = hy.time
-    cE, sE = hy.cos(E), hy.sin(E)
-    rho = 1.0 - e * cE
-    x, s = cE - e, sq * sE
-    dw = -1.5 * sigma * (hy.sin(2.0 * th) * (x * x - s * s)
-                         - hy.cos(2.0 * th) * (2.0 * x * s)) / rho**4
-    ta = hy.taylor_adaptive([(th, w * rho), (w, dw)], [0.0, 0.0], time=-math.pi, tol=1e-15,
-                            compact_mode=False)
+    pytest.importorskip("heyoka")
+    ta = peers.heyoka_planar(P[0], P[1], tol=1e-15)
 
     def run(theta0, w0, stops):
         ta.time = -math.pi

@@ -13,17 +13,25 @@ full precision over 10⁹ orbits; θ_ap = (φ − π w) mod π is recovered wher
 stored, and the unwrapped rotation of the last K orbits is rebuilt from the per-orbit
 increments θ' − θ = π (w + w') + δφ for the classifier.
 
-Speed: one walk is a serial chain whose latency bounds it (~55 ns per orbit here); the
-kernel interleaves ``lanes`` independent walks so that a core overlaps them (~36 ns
-per orbit per core with 2–4 lanes on the paper table, ``benchmarks/bench_fastmap.py``);
-array indices are unsigned so that numba emits no negative-index checks, and the
-arithmetic is plain IEEE double (no fast-math, no FMA contraction), so a trajectory
-is the same bit for bit on any x86-64 machine, thread, process or Dask worker.
+Speed (``benchmarks/bench_fastmap.py``, one thread on the paper table): one walk is a
+serial chain whose latency bounds it (~60 ns per orbit); the kernel interleaves
+``lanes`` independent walks so that a core overlaps them, and issues a prefetch for
+each lane's next table cell as soon as its new state is known, so that the cell
+(somewhere in an 8 MB table in the chaotic zone, outside the L2 cache) arrives while
+the other lanes step: ~25 ns per orbit with 8 lanes, against ~39 ns without the
+prefetch.  The loop writes no history: each lane keeps a snapshot of its state every
+K orbits, and the last K orbits of a finished trial are replayed from it with the
+reference step (``_step``; the replay must end in the walk's final state, bit for
+bit, or ``walk_many`` raises).  Array indices are unsigned so that numba emits no
+negative-index checks, the capture detector is written with selects (its branches are
+coin tosses in a chaotic walk), and the arithmetic is plain IEEE double (no fast-math,
+no FMA contraction), so a trajectory is the same bit for bit on any x86-64 machine,
+thread, process or Dask worker, whatever the number of lanes.
 
 * ``iterate`` records a walk (every ``stride``-th state) for plots.
 * ``walk`` keeps no history: it returns the final state, the stop reason
   (``captured``, ``max_orbits``, ``left_table``), the capture onset, the range of ω
-  over the walk and the last K states.  Both run the very same jitted step, so a
+  over the walk and the last K states.  Both run the very same jitted loop, so a
   walk replayed by ``iterate`` is bit-for-bit the same trajectory.
 * ``capture_update`` is the capture detector (below); ``CaptureDetector`` holds its
   parameters.
@@ -54,7 +62,8 @@ import numpy as np
 from numba import njit
 
 from .body import HY51, check_finite, check_n_orbits
-from .tables import HEADER, Table, bspline_weights
+from ._llvm import prefetch
+from .tables import HEADER, Table, bspline_weights, eval_packed
 
 __all__ = ["CaptureDetector", "WalkResult", "capture_update", "iterate", "walk", "walk_many",
            "random_initial", "initial_states", "run_ensemble", "trial_group", "REASONS",
@@ -140,13 +149,17 @@ def capture_update(centre, onset, k, w, band, rate, quiet):
         Outside the band the centre steps by ``rate`` toward ``w`` and the run breaks
         (the next run can begin at ``k + 1``); inside, the centre stays and
         ``captured`` is true once ``k - onset >= quiet``.
+
+    Written with selects, not branches: in a chaotic walk the side of the band is a
+    coin toss every orbit, and a mispredicted branch costs more than both arms.
     """
     d = w - centre
-    if d > band:
-        return centre + rate, k + 1, False
-    if d < -band:
-        return centre - rate, k + 1, False
-    return centre, onset, (k - onset) >= quiet
+    above = d > band
+    below = d < -band
+    out = above | below
+    c_new = centre + rate if above else (centre - rate if below else centre)
+    on_new = k + 1 if out else onset
+    return c_new, on_new, (not out) & ((k - onset) >= quiet)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -159,6 +172,18 @@ def _phi_of(th, w):
     return phi
 
 
+@njit(cache=True, nogil=True)
+def _cell(tab, itab, h, w, phi):
+    """Where (w, φ) falls in band ``h`` (header offset): fractions t, s in the cell
+    and the offset k of its first coefficient (the index arithmetic of
+    ``tables.eval_packed``)."""
+    u = (w - tab[h]) * tab[h + 1]
+    i = min(max(int(u), 0), itab[h + 3])
+    v = phi * tab[h + 2]
+    j = min(int(v), itab[h + 4] - 1)
+    return u - i, v - j, np.uint64(itab[h + 5] + i * itab[h + 6] + 2 * j)
+
+
 def _theta_of(phi, w):
     """θ = (φ − π w) mod π, in [0, π) (arrays or floats)."""
     th = np.asarray(phi, dtype=np.float64) - math.pi * np.asarray(w, dtype=np.float64)
@@ -166,9 +191,46 @@ def _theta_of(phi, w):
     return np.where((th >= math.pi) | (th < 0.0), 0.0, th)
 
 
+@njit(cache=True, nogil=True)
+def _step(tab, phi, w):
+    """One orbit of the map from (φ, w): (φ', w', θ' − θ).  The reference step
+    (``tables.eval_packed``), used to replay the last orbits of a walk; the hot loop
+    of ``_run_lanes`` carries the same arithmetic, bit for bit (tests check it)."""
+    d0, p0 = eval_packed(tab, w, phi)
+    w1 = w + d0
+    dth = math.pi * (w + w1) + p0
+    ph1 = phi + 2.0 * math.pi * w1 + p0
+    ph1 -= math.pi * np.floor(ph1 * _INV_PI)
+    if ph1 >= math.pi or ph1 < 0.0:
+        ph1 = 0.0
+    return ph1, w1, dth
+
+
+@njit(cache=True, nogil=True)
+def _replay(tab, phi, w, n, ring_ph, ring_w, ring_dth):
+    """Run ``n`` orbits of ``_step`` from (φ, w) and keep the last ``m + 1`` states
+    (``m = min(n, K − 1)``, K = ``ring_ph.size``) in order: φ, ω of each and the
+    rotation to the next.  Returns m."""
+    K = ring_ph.size
+    m = min(n, K - 1)
+    q = 0
+    if n - m == 0:
+        ring_ph[0] = phi
+        ring_w[0] = w
+        q = 1
+    for k in range(n):
+        phi, w, dth = _step(tab, phi, w)
+        if k + 1 >= n - m:
+            if q > 0:
+                ring_dth[q - 1] = dth
+            ring_ph[q] = phi
+            ring_w[q] = w
+            q += 1
+    return m
+
+
 @njit(nogil=True, inline="always")
-def _fill_lane(l, nxt, th0, w0, wmin, wmax, ring_ph, ring_w, out_f, out_i, l_tr, l_ph, l_w,
-               l_c, l_on, l_k, l_lo, l_hi, l_sl):
+def _fill_lane(l, nxt, tab, itab, th0, w0, wmin, wmax, out_f, out_i, snap, lf, li, l_sa, l_pa):
     """Start the next trial (from ``nxt`` on) that begins inside the table in lane ``l``.
 
     Trials that start outside the table are finished on the spot (``left_table``).
@@ -179,33 +241,36 @@ def _fill_lane(l, nxt, th0, w0, wmin, wmax, ring_ph, ring_w, out_f, out_i, l_tr,
         tr = nxt
         nxt += 1
         ph_0 = _phi_of(th0[tr], w0[tr])
-        ring_ph[tr, 0] = ph_0
-        ring_w[tr, 0] = w0[tr]
         out_f[tr, 0] = w0[tr]
         out_f[tr, 1] = w0[tr]
         out_f[tr, 2] = ph_0
         out_f[tr, 3] = w0[tr]
+        snap[tr, 0] = ph_0
+        snap[tr, 1] = w0[tr]
+        snap[tr, 2] = 0.0
         if w0[tr] >= wmin and w0[tr] <= wmax:
-            l_tr[l] = tr
-            l_ph[l] = ph_0
-            l_w[l] = w0[tr]
-            l_c[l] = w0[tr]
-            l_on[l] = 0
-            l_k[l] = 0
-            l_lo[l] = w0[tr]
-            l_hi[l] = w0[tr]
-            l_sl[l] = 0
+            h = 1
+            while w0[tr] >= tab[h + 8]:
+                h += HEADER
+            t0, s0, k0 = _cell(tab, itab, h, w0[tr], ph_0)
+            b = 8 * l
+            lf[b], lf[b + 1], lf[b + 2], lf[b + 3], lf[b + 4] = ph_0, w0[tr], w0[tr], w0[tr], w0[tr]
+            lf[b + 5], lf[b + 6] = t0, s0
+            li[b], li[b + 1], li[b + 2], li[b + 3] = tr, 0, 0, 0
+            li[b + 4], li[b + 5] = h, np.int64(k0)
+            for q in range(3):
+                l_sa[l, q] = snap[tr, q]
+                l_pa[l, q] = snap[tr, q]
             return nxt, True
         out_i[tr, 0] = 0
         out_i[tr, 1] = REASON_LEFT_TABLE
         out_i[tr, 2] = -1
-        out_i[tr, 3] = 0
     return nxt, False
 
 
 @njit(cache=True, nogil=True)
-def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_lanes,
-               ring_ph, ring_w, ring_dth, out_i, out_f, rec_start, rec_stride, rec_ph, rec_w):
+def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_lanes, keep,
+               snap, out_i, out_f, rec_start, rec_stride, rec_ph, rec_w):
     """Walk trials ``0 … n − 1`` through the map, ``n_lanes`` of them interleaved.
 
     One walk is a serial chain (each orbit needs the previous one) whose latency, not
@@ -217,6 +282,11 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
     φ' = φ + 2π ω' + δφ (mod π) needs one reduction per orbit; θ = (φ − π ω) mod π
     is recovered where it is stored (``_theta_of``).
 
+    No history is written in the loop: every ``keep`` orbits a lane keeps a snapshot
+    of its state, and at the end of a trial the snapshot that lies between ``keep``
+    and ``2 keep`` orbits back is returned, from which ``_replay`` rebuilds the last
+    ``keep`` orbits exactly.
+
     Parameters
     ----------
     tab, itab : packed table and its integer header (``tables.Table.packed``,
@@ -224,80 +294,67 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
     th0, w0 : (n,) initial θ ∈ [0, π) and ω (units of n).
     max_orbits : orbits per trial at most.
     band, rate, quiet : capture detector (units of n, n per orbit, orbits).
-    ring_ph, ring_w, ring_dth : (n, K) ring buffers: φ and ω of state k in slot
-        k mod K, and the rotation θ_{k+1} − θ_k.
-    out_i : (n, 4) int: orbits run, reason, capture onset (−1), final slot.
+    n_lanes : walks interleaved.
+    keep : orbits between snapshots (>= 1).
+    snap : (n, 3) float: φ, ω and orbit of the replay start of each trial.
+    out_i : (n, 3) int: orbits run, reason, capture onset (−1).
     out_f : (n, 4) float: ω min, ω max, final φ, final ω.
     rec_start, rec_stride, rec_ph, rec_w : record φ and ω of the states
         rec_start + j·rec_stride of trial 0 (size 0: no recording).
     """
     n = th0.size
-    K = ring_ph.shape[1]
-    Ku = np.uint64(K)
     L = min(n_lanes, n)
-    l_tr = np.full(L, -1, dtype=np.int64)
-    l_ph = np.zeros(L)
-    l_w = np.zeros(L)
-    l_c = np.zeros(L)
-    l_on = np.zeros(L, dtype=np.int64)
-    l_k = np.zeros(L, dtype=np.int64)
-    l_lo = np.zeros(L)
-    l_hi = np.zeros(L)
-    l_sl = np.zeros(L, dtype=np.int64)
+    # Lane state, 8 slots per lane in one float and one int array (two base pointers
+    # instead of thirteen: the hot loop then keeps its values in registers).
+    #   lf: φ, ω, detector centre, ω min, ω max, and the cell of the current state
+    #       (computed with the prefetch at the end of the previous orbit): t, s
+    #   li: trial (−1: idle), quiet-run onset, orbits run, orbit of the last snapshot,
+    #       band header offset h, coefficient offset k
+    lf = np.zeros(8 * L)
+    li = np.zeros(8 * L, dtype=np.int64)
+    for l in range(L):
+        li[8 * l] = -1
+    l_sa = np.zeros((L, 3))                       # last snapshot: φ, ω, orbit
+    l_pa = np.zeros((L, 3))                       # the one before
     n_rec = rec_ph.size
     m_rec = 0
-    next_rec = rec_start
+    next_rec = rec_start if n_rec > 0 else -1
     if n_rec > 0 and rec_start == 0:
         rec_ph[0] = _phi_of(th0[0], w0[0])
         rec_w[0] = w0[0]
         m_rec = 1
-        next_rec = rec_stride
+        next_rec = rec_stride if n_rec > 1 else -1
     nxt = 0
     active = 0
     for l in range(L):
-        # fill the lane with the next trial that starts inside the table
-        nxt, started = _fill_lane(l, nxt, th0, w0, wmin, wmax, ring_ph, ring_w, out_f, out_i,
-                                  l_tr, l_ph, l_w, l_c, l_on, l_k, l_lo, l_hi, l_sl)
+        nxt, started = _fill_lane(l, nxt, tab, itab, th0, w0, wmin, wmax, out_f, out_i, snap, lf,
+                                  li, l_sa, l_pa)
         if started:
             active += 1
     # Hot loop: indices are unsigned (np.uint64) so that numba emits no negative-index
-    # wraparound code for the ~60 array accesses per orbit (a third of the time).
+    # wraparound code for the ~50 array accesses per orbit.
     while active > 0:
         for l_ in range(L):
             l = np.uint64(l_)
-            tr = l_tr[l]
+            lb = l * _U8
+            tr = li[lb + _U0]
             if tr < 0:
                 continue
-            tu = np.uint64(tr)
-            phi = l_ph[l]
-            w = l_w[l]
+            phi = lf[lb + _U0]
+            w = lf[lb + _U1]
             # ---- the map step: a copy of tables.eval_packed (kept bit-identical) ----
-            h = _U1
-            while w >= tab[h + _U8]:
-                h += _UH
+            h = np.uint64(li[lb + _U4])
+            t = lf[lb + _U5]
+            s = lf[lb + _U6]
+            k = np.uint64(li[lb + _U5])
             d0 = 0.0
             p0 = 0.0
             g = 0.0
             wt = 1.0
             while True:
-                u = (w - tab[h]) * tab[h + _U1]
-                i = int(u)
-                nw2 = itab[h + _U3]
-                if i > nw2:
-                    i = nw2
-                elif i < 0:
-                    i = 0
-                t = u - i
-                v = phi * tab[h + _U2]
-                j = int(v)
-                nphi = itab[h + _U4]
-                if j >= nphi:
-                    j = nphi - 1
-                s = v - j
                 a0, a1, a2, a3 = bspline_weights(t)
                 b0, b1, b2, b3 = bspline_weights(s)
                 row = np.uint64(itab[h + _U6])
-                k = np.uint64(itab[h + _U5] + i * itab[h + _U6] + 2 * j)
                 c00 = b0 * tab[k] + b1 * tab[k + _U2] + b2 * tab[k + _U4] + b3 * tab[k + _U6]
                 c01 = b0 * tab[k + _U1] + b1 * tab[k + _U3] + b2 * tab[k + _U5] + b3 * tab[k + _U7]
                 k += row
@@ -319,60 +376,83 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
                 p0 *= 1.0 - g
                 wt = g
                 h += _UH
+                t, s, k = _cell(tab, itab, h, w, phi)
             w1 = w + d0
-            dth = math.pi * (w + w1) + p0
             ph1 = phi + 2.0 * math.pi * w1 + p0
             ph1 -= math.pi * np.floor(ph1 * _INV_PI)
             if ph1 >= math.pi or ph1 < 0.0:
                 ph1 = 0.0
+            # ---- ask now for the 4 coefficient rows of this lane's next orbit: they
+            # arrive while the other lanes step (in the chaotic zone each orbit lands
+            # in a new cell of an 8 MB table, i.e. outside the L2 cache) ----
+            inside = (w1 >= wmin) & (w1 <= wmax)
+            if inside:
+                hq = _U1
+                while w1 >= tab[hq + _U8]:
+                    hq += _UH
+                uq = (w1 - tab[hq]) * tab[hq + _U1]
+                iq = min(max(int(uq), 0), itab[hq + _U3])
+                vq = ph1 * tab[hq + _U2]
+                jq = min(int(vq), itab[hq + _U4] - 1)
+                rq = np.uint64(itab[hq + _U6])
+                kq = np.uint64(itab[hq + _U5] + iq * itab[hq + _U6] + 2 * jq)
+                li[lb + _U4] = np.int64(hq)
+                lf[lb + _U5] = uq - iq
+                lf[lb + _U6] = vq - jq
+                li[lb + _U5] = np.int64(kq)
+                prefetch(tab, kq)
+                prefetch(tab, kq + _U7)
+                kq += rq
+                prefetch(tab, kq)
+                prefetch(tab, kq + _U7)
+                kq += rq
+                prefetch(tab, kq)
+                prefetch(tab, kq + _U7)
+                kq += rq
+                prefetch(tab, kq)
+                prefetch(tab, kq + _U7)
             # ---- bookkeeping ----
-            sl = np.uint64(l_sl[l])
-            ring_dth[tu, sl] = dth
-            sl += _U1
-            if sl == Ku:
-                sl = _U0
-            ring_ph[tu, sl] = ph1
-            ring_w[tu, sl] = w1
-            l_sl[l] = sl
-            kk = l_k[l] + 1
-            l_k[l] = kk
-            l_ph[l] = ph1
-            l_w[l] = w1
-            if w1 < l_lo[l]:
-                l_lo[l] = w1
-            elif w1 > l_hi[l]:
-                l_hi[l] = w1
-            if n_rec > 0 and tr == 0 and kk == next_rec and m_rec < n_rec:
+            kk = li[lb + _U2] + 1
+            li[lb + _U2] = kk
+            lf[lb + _U0] = ph1
+            lf[lb + _U1] = w1
+            lf[lb + _U3] = min(lf[lb + _U3], w1)
+            lf[lb + _U4] = max(lf[lb + _U4], w1)
+            if kk == li[lb + _U3] + keep:
+                for q in range(3):
+                    l_pa[l, q] = l_sa[l, q]
+                l_sa[l, 0] = ph1
+                l_sa[l, 1] = w1
+                l_sa[l, 2] = kk
+                li[lb + _U3] = kk
+            if kk == next_rec and tr == 0:
                 rec_ph[m_rec] = ph1
                 rec_w[m_rec] = w1
                 m_rec += 1
-                next_rec += rec_stride
-            reason = -1
-            if not (w1 >= wmin and w1 <= wmax):
-                reason = REASON_LEFT_TABLE
-            else:
-                c, on, cap = capture_update(l_c[l], l_on[l], kk, w1, band, rate, quiet)
-                l_c[l] = c
-                l_on[l] = on
-                if cap:
-                    reason = REASON_CAPTURED
-                elif kk >= max_orbits:
-                    reason = REASON_MAX_ORBITS
-            if reason < 0:
+                next_rec = next_rec + rec_stride if m_rec < n_rec else -1
+            c, on, cap = capture_update(lf[lb + _U2], li[lb + _U1], kk, w1, band, rate, quiet)
+            lf[lb + _U2] = c
+            li[lb + _U1] = on
+            if inside & (not cap) & (kk < max_orbits):
                 continue
             # ---- this trial is done: store it, start the next one in this lane ----
+            reason = (REASON_LEFT_TABLE if not inside else
+                      (REASON_CAPTURED if cap else REASON_MAX_ORBITS))
             out_i[tr, 0] = kk
             out_i[tr, 1] = reason
-            out_i[tr, 2] = l_on[l] if reason == REASON_CAPTURED else -1
-            out_i[tr, 3] = sl
-            out_f[tr, 0] = l_lo[l]
-            out_f[tr, 1] = l_hi[l]
+            out_i[tr, 2] = on if reason == REASON_CAPTURED else -1
+            out_f[tr, 0] = lf[lb + _U3]
+            out_f[tr, 1] = lf[lb + _U4]
             out_f[tr, 2] = ph1
             out_f[tr, 3] = w1
-            l_tr[l] = -1
+            # replay from the snapshot before the last: keep to 2 keep orbits back (or
+            # the start), so the replay covers the last `keep` orbits
+            for q in range(3):
+                snap[tr, q] = l_pa[l, q]
+            li[lb + _U0] = -1
             active -= 1
-            nxt, started = _fill_lane(l, nxt, th0, w0, wmin, wmax, ring_ph, ring_w, out_f, out_i,
-                                      l_tr, l_ph, l_w, l_c, l_on, l_k, l_lo, l_hi, l_sl)
+            nxt, started = _fill_lane(l, nxt, tab, itab, th0, w0, wmin, wmax, out_f, out_i, snap, lf,
+                                  li, l_sa, l_pa)
             if started:
                 active += 1
     return m_rec
@@ -435,12 +515,12 @@ def iterate(table, theta0, omega0, n_orbits, *, stride=1, start=0):
         if n_rec:
             rec_ph[0], rec_w[0] = _reduce(theta0), omega0
         return rec_ph, rec_w, np.zeros(n_rec, dtype=np.int64)
-    ring = [np.zeros((1, 2)) for _ in range(3)]
-    out_i = np.zeros((1, 4), dtype=np.int64)
+    snap = np.zeros((1, 3))
+    out_i = np.zeros((1, 3), dtype=np.int64)
     out_f = np.zeros((1, 4))
     tab, itab, wmin, wmax = table.kernel_args
     m = _run_lanes(tab, itab, wmin, wmax, np.array([_reduce(theta0)]), np.array([omega0]),
-                   n_orbits, np.inf, 0.0, n_orbits + 1, 1, ring[0], ring[1], ring[2],
+                   n_orbits, np.inf, 0.0, n_orbits + 1, 1, n_orbits + 1, snap,
                    out_i, out_f, start, stride, rec_ph, rec_w)
     rec_th = _theta_of(rec_ph[:m], rec_w[:m])
     orbit = start + stride * np.arange(m)
@@ -495,7 +575,7 @@ class WalkResult:
 
 
 def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), keep=2000,
-              lanes=4):
+              lanes=8):
     """``walk`` for many initial states at once, ``lanes`` walks interleaved per core.
 
     Parameters
@@ -503,7 +583,8 @@ def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), kee
     theta0, omega0 : array_like, shape (n,)
         Initial aphelion states (rad; units of n).
     lanes : int
-        Walks advanced together (4 hides most of the latency of one walk).
+        Walks advanced together (8 hides the latency of one walk and of its table
+        reads; the results do not depend on it).
 
     Returns
     -------
@@ -524,31 +605,34 @@ def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), kee
     if n == 0:
         return []
     K = keep + 1
-    ring_ph = np.zeros((n, K))
-    ring_w = np.zeros((n, K))
-    ring_dth = np.zeros((n, K))
-    out_i = np.zeros((n, 4), dtype=np.int64)
+    snap = np.zeros((n, 3))
+    out_i = np.zeros((n, 3), dtype=np.int64)
     out_f = np.zeros((n, 4))
     th_r = np.array([_reduce(t) for t in th0])
     tab, itab, wmin, wmax = table.kernel_args
     empty = np.empty(0)
     _run_lanes(tab, itab, wmin, wmax, th_r, w0, max_orbits, detector.band_n,
-               detector.rate_n(table.body), detector.quiet_orbits, lanes,
-               ring_ph, ring_w, ring_dth, out_i, out_f, 0, 1, empty, empty)
+               detector.rate_n(table.body), detector.quiet_orbits, lanes, keep,
+               snap, out_i, out_f, 0, 1, empty, empty)
+    ring_ph, ring_w, ring_dth = np.zeros(K), np.zeros(K), np.zeros(K)
     res = []
     for q in range(n):
-        k, reason, onset, sl = (int(x) for x in out_i[q])
-        m = min(k, K - 1)
-        idx = np.arange(sl - m, sl + 1) % K
-        th_first = float(_theta_of(ring_ph[q, idx[0]], ring_w[q, idx[0]]))
-        lt = th_first + np.concatenate(([0.0], np.cumsum(ring_dth[q, idx[:-1]])))
+        k, reason, onset = (int(x) for x in out_i[q])
+        # rebuild the last `keep` orbits from the snapshot the kernel returned
+        k0 = int(snap[q, 2])
+        m = _replay(tab, snap[q, 0], snap[q, 1], k - k0, ring_ph, ring_w, ring_dth)
+        if not (ring_ph[m] == out_f[q, 2] and ring_w[m] == out_f[q, 3]):
+            raise RuntimeError(f"trial {q}: the replay of the last {m} orbits does not end in "
+                               f"the walk's final state (kernel and eval_packed disagree)")
+        th_first = float(_theta_of(ring_ph[0], ring_w[0]))
+        lt = th_first + np.concatenate(([0.0], np.cumsum(ring_dth[:m])))
         res.append(WalkResult(theta0=float(th0[q]), omega0=float(w0[q]),
                               theta=float(_theta_of(out_f[q, 2], out_f[q, 3])),
                               omega=float(out_f[q, 3]),
                               n_orbits=k, reason=REASONS[reason],
                               capture_orbit=onset if reason == REASON_CAPTURED else None,
                               omega_min=float(out_f[q, 0]), omega_max=float(out_f[q, 1]),
-                              last_theta=lt, last_omega=ring_w[q, idx].copy()))
+                              last_theta=lt, last_omega=ring_w[:m + 1].copy()))
     return res
 
 
@@ -612,7 +696,7 @@ def trial_group(task):
 
 def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=CaptureDetector(),
                  keep=2000, omega_range=(0.0, 970.0), executor=None, n_workers=None,
-                 checkpoint_dir=None, group_size=8, lanes=4, progress=True):
+                 checkpoint_dir=None, group_size=32, lanes=8, progress=True):
     """N independent walks from random initial conditions (see ``random_initial``).
 
     Trial ``i`` draws its initial state from ``ensemble.trial_rng(master_seed, i)``, so

@@ -140,6 +140,23 @@ def test_iterate_walk_and_lanes_are_the_same_trajectory(table):
             assert np.array_equal(a.last_omega, b.last_omega)
 
 
+@pytest.mark.parametrize("n", [1, 3, 49, 50, 51, 99, 100, 101, 149, 150, 333])
+def test_last_states_are_replayed_exactly_at_every_snapshot_phase(table, n):
+    """The kernel keeps a snapshot every `keep` orbits and walk_many replays the last
+    `keep` orbits from one; whatever the phase of the stop against the snapshots, the
+    last states must be those the recording loop sees (an independent path)."""
+    th0, w0, keep = 0.3, 120.0, 50
+    th, om, _ = fastmap.iterate(table, th0, w0, n)
+    r = fastmap.walk(table, th0, w0, n, CaptureDetector(quiet_orbits=10**9), keep=keep)
+    m = min(n, keep)
+    assert r.n_orbits == n and r.last_omega.size == m + 1
+    assert np.array_equal(r.last_omega, om[-(m + 1):])
+    assert np.allclose(np.mod(r.last_theta, math.pi), th[-(m + 1):], atol=1e-9)
+    # the unwrapped rotation adds up the per-orbit turns: ≈ π (w + w') per orbit
+    turns = np.diff(r.last_theta)
+    assert np.all(np.abs(turns - math.pi * (om[-(m + 1):-1] + om[-m:])) < 1.0)
+
+
 def test_eval_copy_in_the_kernel_matches_tables(table):
     """fastmap carries a copy of tables.eval_packed: they must agree bit for bit,
     including inside the blend zone of two bands."""

@@ -12,6 +12,11 @@ walks per core (``--lanes``): CPU time per orbit of one thread (``time.thread_ti
 robust against other processes on a shared machine) and wall time per orbit; then
 the throughput of all cores together (one thread per core, wall time).  Best of
 ``--repeat`` runs.  Target: <= 25 ns per orbit per core.
+
+Peers, run in the same process and printed as ratios: the same map written the
+straightforward way with scipy (``RectBivariateSpline`` bicubic on the high-spin band,
+evaluated in a Python loop), and one orbit of direct integration
+(``planar.aphelion_section``, the Taylor kernel at its default tolerance) at 964 n.
 """
 from __future__ import annotations
 
@@ -23,7 +28,38 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from hy51lib import HY51, ensemble, fastmap, tables
+from hy51lib import HY51, ensemble, fastmap, planar, tables
+
+
+def scipy_map_ns(table, n_orbits=20_000, band=-1, w0=1000.0, th0=0.4):
+    """ns per orbit of the map done with scipy: a bicubic RectBivariateSpline of dω and
+    δφ on one band (φ padded periodically), stepped in a Python loop."""
+    from scipy.interpolate import RectBivariateSpline
+    b = table.spec.bands[band]
+    dw, dphi = table.values[band]
+    ph = b.phis()
+    pad = 3
+    phx = np.concatenate([ph[-pad:] - math.pi, ph, ph[:pad] + math.pi])
+    ext = [np.concatenate([v[:, -pad:], v, v[:, :pad]], axis=1) for v in (dw, dphi)]
+    sd, sp = (RectBivariateSpline(b.omegas(), phx, v, kx=3, ky=3) for v in ext)
+    lo, hi = b.omega_lo + 1.0, b.omega_hi - 1.0
+    th, w = th0, w0
+    t0 = time.thread_time()
+    for _ in range(n_orbits):
+        phi = (th + math.pi * w) % math.pi
+        d = float(sd.ev(w, phi))
+        w1 = min(max(w + d, lo), hi)
+        th = (th + math.pi * (w + w1) + float(sp.ev(w, phi))) % math.pi
+        w = w1
+    return 1e9 * (time.thread_time() - t0) / n_orbits
+
+
+def direct_orbit_ns(w0=964.0, n_orbits=20):
+    """ns per orbit of direct integration (Taylor kernel, default tolerance)."""
+    planar.aphelion_section(0.3, w0, 2)                            # compile / load
+    t0 = time.thread_time()
+    planar.aphelion_section(0.3, w0, n_orbits)
+    return 1e9 * (time.thread_time() - t0) / n_orbits
 
 
 def main(argv=None):
@@ -31,8 +67,8 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mode", default="paper", choices=("paper", "ci"))
     ap.add_argument("--orbits", type=float, default=5e6, help="orbits per walk")
-    ap.add_argument("--walks", type=int, default=8, help="walks per thread")
-    ap.add_argument("--lanes", type=int, nargs="+", default=[1, 2, 4, 8])
+    ap.add_argument("--walks", type=int, default=16, help="walks per thread")
+    ap.add_argument("--lanes", type=int, nargs="+", default=[1, 2, 4, 8, 16])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--threads", type=int, default=0, help="0: all cores")
     args = ap.parse_args(argv)
@@ -76,6 +112,16 @@ def main(argv=None):
                         "orbits_per_second": n / best}
     print(f"{threads} threads, lanes={lanes}: {1e9 * best * threads / n:6.1f} ns/orbit/core "
           f"(wall), {n / best:.3g} orbits/s")
+    ours = out["single_thread"][lanes]["cpu_ns_per_orbit"]
+    peer = {"scipy_map_ns_per_orbit": scipy_map_ns(table),
+            "direct_integration_ns_per_orbit_964n": direct_orbit_ns()}
+    out["peers"] = peer
+    out["ratio_to_scipy_map"] = ours / peer["scipy_map_ns_per_orbit"]
+    out["ratio_to_direct_integration"] = ours / peer["direct_integration_ns_per_orbit_964n"]
+    print(f"scipy map: {peer['scipy_map_ns_per_orbit'] / 1e3:.1f} us/orbit -> ours/scipy = "
+          f"{out['ratio_to_scipy_map']:.2e}; direct integration at 964 n: "
+          f"{peer['direct_integration_ns_per_orbit_964n'] / 1e6:.2f} ms/orbit -> ours/direct = "
+          f"{out['ratio_to_direct_integration']:.2e}")
     print(json.dumps(out))
     return out
 

@@ -135,7 +135,8 @@ def savefig(fig, section, name, mode, root=None):
     """Save a figure as ``<section>-<name>.pdf`` and ``.png`` in the mode's figure folder."""
     d = paths(mode, root)["figures"]
     stem = d / f"{section}-{name}"
-    fig.savefig(stem.with_suffix(".pdf"), bbox_inches="tight")
+    # no creation date in the PDF: an unchanged figure gives an unchanged file
+    fig.savefig(stem.with_suffix(".pdf"), bbox_inches="tight", metadata={"CreationDate": None})
     fig.savefig(stem.with_suffix(".png"), dpi=150, bbox_inches="tight")
     return stem.with_suffix(".png")
 
@@ -265,8 +266,9 @@ def write_reproduction(root=None, mode="paper", path=None):
         doc = load_results(sec, mode, root)
         if doc is not None:
             meta = doc.get("_meta", {})
-            timing.append(f"| {sec} | {_fmt(doc.get('wall_seconds'))} | "
-                          f"{_fmt(doc.get('compute_wall_seconds'))} | {meta.get('cores', '—')} "
+            compute = doc.get("compute_wall_seconds", doc.get("compute_seconds_total"))
+            timing.append(f"| {sec} | {_fmt(doc.get('wall_seconds'))} | {_fmt(compute)} | "
+                          f"{meta.get('cores', '—')} "
                           f"| {meta.get('commit') or '—'} | {meta.get('date', '—')} |")
     if timing:
         lines += ["## Runs behind these numbers", "",

@@ -500,6 +500,26 @@ class Table:
             return float(dw[0]), float(dp[0])
         return dw.reshape(shape), dp.reshape(shape)
 
+    @classmethod
+    def from_function(cls, spec: GridSpec, f, body: Body = HY51):
+        """A table of values given by a function instead of integrations (analytic
+        test maps, other models).
+
+        Parameters
+        ----------
+        spec : GridSpec
+        f : callable
+            ``f(W, PH) -> (dω, δφ)`` on the node arrays of one band, shape
+            (n_omega, n_phi): W in units of n, PH in rad; dω in units of n, δφ in rad.
+        body : Body
+            The body the table is said to belong to.
+        """
+        vals = []
+        for b in spec.bands:
+            W, PH = np.meshgrid(b.omegas(), b.phis(), indexing="ij")
+            vals.append(f(W, PH))
+        return cls(spec, body, vals)
+
     def subsample(self, k_omega=1, k_phi=1):
         """A coarser table made of every ``k_omega``-th w and ``k_phi``-th φ node (ints, or
         one int per band; no new integration: for convergence studies)."""

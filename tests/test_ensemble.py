@@ -16,17 +16,13 @@ from hy51lib.fastmap import CaptureDetector
 
 TABLE_CODE = """
 import numpy as np
-from hy51lib import HY51
 from hy51lib.tables import Band, GridSpec, Table
 
 def make_table():
     spec = GridSpec((Band(0.0, 60.0, 0.5, 16), Band(50.0, 200.0, 1.0, 12)))
-    vals = []
-    for b in spec.bands:
-        W, PH = np.meshgrid(b.omegas(), b.phis(), indexing="ij")
-        vals.append((3.0 * np.exp(-W / 80.0) * np.sin(2 * PH + 0.05 * W) - 0.002 * (W - 100.0),
-                     0.05 * np.cos(2 * PH) * np.exp(-W / 60.0)))
-    return Table(spec, HY51, vals)
+    return Table.from_function(spec, lambda W, PH: (
+        3.0 * np.exp(-W / 80.0) * np.sin(2 * PH + 0.05 * W) - 0.002 * (W - 100.0),
+        0.05 * np.cos(2 * PH) * np.exp(-W / 60.0)))
 """
 _ns = {}
 exec(TABLE_CODE, _ns)

@@ -8,12 +8,7 @@ from hy51lib.fastmap import CaptureDetector, capture_update
 from hy51lib.tables import Band, GridSpec, Table
 
 
-def synthetic(spec, f):
-    vals = []
-    for b in spec.bands:
-        W, PH = np.meshgrid(b.omegas(), b.phis(), indexing="ij")
-        vals.append(f(W, PH))
-    return Table(spec, HY51, vals)
+synthetic = Table.from_function
 
 
 # A chaotic-looking synthetic map over two bands (values are not physics).

@@ -8,13 +8,7 @@ from hy51lib import HY51, planar, tables
 from hy51lib.tables import Band, GridSpec, Table
 
 
-def synthetic(spec, f):
-    """A Table of values f(w, phi) -> (dw, dphi) on the grid of ``spec``."""
-    vals = []
-    for b in spec.bands:
-        W, PH = np.meshgrid(b.omegas(), b.phis(), indexing="ij")
-        vals.append(f(W, PH))
-    return Table(spec, HY51, vals)
+synthetic = Table.from_function
 
 
 def smooth(W, PH):

@@ -14,7 +14,6 @@ Usage: ``python benchmarks/bench_euler3d.py [n_orbits]`` (default 10 timed orbit
 """
 import math
 import sys
-import time
 
 import numpy as np
 
@@ -39,15 +38,6 @@ def heyoka_run(ta, n_orbits):
     return ta.propagate_grid(grid, max_delta_t=0.5)[-1][:, 9:12]
 
 
-def best_of(fn, repeat=2):
-    best = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def main(n_orbits=10):
     body = HY51_3D
     flat = body.replace(moments=None, sigma=body.sigma)
@@ -69,11 +59,7 @@ def main(n_orbits=10):
     runs = {"3d": lambda: euler3d.aphelion_section_3d(ANGLES0, OMEGA0, n_orbits, body),
             "planar": lambda: planar.aphelion_section(math.pi, 964.0, n_orbits, flat),
             "heyoka": lambda: heyoka_run(tas[tol_h], n_orbits)}
-    best = {k: math.inf for k in runs}
-    for _ in range(ROUNDS):
-        for k, fn in runs.items():
-            best[k] = min(best[k], best_of(fn, 1))
-    t3, tp, th = best["3d"], best["planar"], best["heyoka"]
+    t3, tp, th = peers.best_of_interleaved(list(runs.values()), ROUNDS)
     steps = euler3d.quaternion_section(euler3d.angles_to_quaternion(ANGLES0), OMEGA0, n_orbits,
                                        body)[-1]
     ms3, msp, msh = (1e3 * t / n_orbits for t in (t3, tp, th))

@@ -31,17 +31,7 @@ import time
 import numpy as np
 
 from hy51lib import HY51, gali, planar
-
-
-def best_of(fns, repeat):
-    """Best wall time of each function over ``repeat`` interleaved rounds."""
-    best = [math.inf] * len(fns)
-    for _ in range(repeat):
-        for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            fn()
-            best[i] = min(best[i], time.perf_counter() - t0)
-    return best
+from hy51lib.peers import best_of_interleaved
 
 
 def heyoka_systems(body, tol):
@@ -101,7 +91,7 @@ def main(argv=None):
 
     for fn in (plain, plain_taylor, tangent):
         fn()  # compile / load from cache
-    t_plain, t_tay, t_tan = best_of((plain, plain_taylor, tangent), args.repeat)
+    t_plain, t_tay, t_tan = best_of_interleaved((plain, plain_taylor, tangent), args.repeat)
     ms_plain, ms_tay, ms_tan = 1e3 * t_plain / n, 1e3 * t_tay / n, 1e3 * t_tan / n
     print(f"2006 HY51, theta0 = {th0:.4f}, omega0 = {w0:g} n, {n} orbits, tol = {tol:g}; "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
@@ -143,7 +133,7 @@ def main(argv=None):
             st[0] = math.fmod(st[0], 2 * math.pi)
         return float(ta_t.state[1])
 
-    t_hp, t_ht = best_of((lambda: hy_plain(ta_p), hy_tangent), args.repeat)
+    t_hp, t_ht = best_of_interleaved((lambda: hy_plain(ta_p), hy_tangent), args.repeat)
     ms_hp, ms_ht = 1e3 * t_hp / n, 1e3 * t_ht / n
     print(f"  heyoka plain    : {ms_hp:8.3f} ms/orbit  (DOP853 / heyoka {ms_plain / ms_hp:.2f})")
     print(f"  heyoka tangent  : {ms_ht:8.3f} ms/orbit  (DOP853 / heyoka {ms_tan / ms_ht:.2f}; "

@@ -77,6 +77,7 @@ import numpy as np
 from matplotlib.colors import LogNorm
 
 from hy51lib import HY51, ensemble, gali, planar, report, store
+from hy51lib.peers import best_of_interleaved
 
 SECTION = "sigma_e"
 P = report.paths(mode)
@@ -264,17 +265,6 @@ boundary_e_kind = [kind_names[int(k)] for k in bnd["e_kind"]]
 # plain kernel, is now the adaptive Taylor series (`hy51lib.taylor`), faster still.
 
 # %%
-def best_of_interleaved(fns, repeat=7):
-    """Best time of each function, the runs interleaved (robust to other jobs' load)."""
-    best = [math.inf] * len(fns)
-    for _ in range(repeat):
-        for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            fn()
-            best[i] = min(best[i], time.perf_counter() - t0)
-    return best
-
-
 p_hy = gali.kernel_params(HY51)
 stops = 2 * math.pi * np.arange(bench_orbits) + math.pi
 buf = np.empty((bench_orbits, 2))

@@ -258,7 +258,7 @@ def _fill_lane(l, nxt, tab, itab, th0, w0, wmin, wmax, out_f, out_i, snap, lf, l
             lf[b + 5], lf[b + 6] = t0, s0
             li[b], li[b + 1], li[b + 2], li[b + 3] = tr, 0, 0, 0
             li[b + 4], li[b + 5] = h, np.int64(k0)
-            for q in range(3):
+            for q in range(2):
                 l_sa[l, q] = snap[tr, q]
                 l_pa[l, q] = snap[tr, q]
             return nxt, True
@@ -314,8 +314,10 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
     li = np.zeros(8 * L, dtype=np.int64)
     for l in range(L):
         li[8 * l] = -1
-    l_sa = np.zeros((L, 3))                       # last snapshot: φ, ω, orbit
-    l_pa = np.zeros((L, 3))                       # the one before
+    # φ, ω of the last snapshot (at orbit li[3], a multiple of keep) and of the one
+    # before (at max(li[3] − keep, 0))
+    l_sa = np.zeros((L, 2))
+    l_pa = np.zeros((L, 2))
     n_rec = rec_ph.size
     m_rec = 0
     next_rec = rec_start if n_rec > 0 else -1
@@ -385,6 +387,8 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
             # ---- ask now for the 4 coefficient rows of this lane's next orbit: they
             # arrive while the other lanes step (in the chaotic zone each orbit lands
             # in a new cell of an 8 MB table, i.e. outside the L2 cache) ----
+            # (the band search and `_cell`, written out like the map step above: see
+            # tables.eval_packed on why the hot loop carries copies)
             inside = (w1 >= wmin) & (w1 <= wmax)
             if inside:
                 hq = _U1
@@ -419,11 +423,10 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
             lf[lb + _U3] = min(lf[lb + _U3], w1)
             lf[lb + _U4] = max(lf[lb + _U4], w1)
             if kk == li[lb + _U3] + keep:
-                for q in range(3):
-                    l_pa[l, q] = l_sa[l, q]
+                l_pa[l, 0] = l_sa[l, 0]
+                l_pa[l, 1] = l_sa[l, 1]
                 l_sa[l, 0] = ph1
                 l_sa[l, 1] = w1
-                l_sa[l, 2] = kk
                 li[lb + _U3] = kk
             if kk == next_rec and tr == 0:
                 rec_ph[m_rec] = ph1
@@ -447,8 +450,9 @@ def _run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_
             out_f[tr, 3] = w1
             # replay from the snapshot before the last: keep to 2 keep orbits back (or
             # the start), so the replay covers the last `keep` orbits
-            for q in range(3):
-                snap[tr, q] = l_pa[l, q]
+            snap[tr, 0] = l_pa[l, 0]
+            snap[tr, 1] = l_pa[l, 1]
+            snap[tr, 2] = max(li[lb + _U3] - keep, 0)
             li[lb + _U0] = -1
             active -= 1
             nxt, started = _fill_lane(l, nxt, tab, itab, th0, w0, wmin, wmax, out_f, out_i, snap, lf,

@@ -265,6 +265,16 @@ def xmap(t):
     return (np.asarray(t) + 3 * math.pi / 8) % math.pi - 3 * math.pi / 8
 
 
+def theta_omega_axes(ax, lo, hi):
+    """θ_ap mod π (centred as ``xmap`` puts it) against ω_ap / n from lo to hi."""
+    ax.set_xlim(-3 * math.pi / 8, 5 * math.pi / 8)
+    ax.set_ylim(lo, hi)
+    ax.set_xticks([-math.pi / 4, 0, math.pi / 4, math.pi / 2])
+    ax.set_xticklabels(["3π/4", "0", "π/4", "π/2"])
+    ax.set_xlabel(r"$\theta_{\rm ap}$ mod $\pi$")
+    ax.set_ylabel(r"$\omega_{\rm ap}/n$")
+
+
 fig, axs = plt.subplots(2, 2, figsize=(11, 9))
 ax = axs[0, 0]
 for k, lw, alpha in (("switching", 0.5, 0.6), ("regular", 0.7, 1.0), ("jumping", 0.8, 1.0)):
@@ -275,12 +285,7 @@ for k, lw, alpha in (("switching", 0.5, 0.6), ("regular", 0.7, 1.0), ("jumping",
             ax.hlines(r["center_omega_n"], x - h, x + h, color=COL[k], lw=lw, alpha=alpha)
 for k, c in COL.items():
     ax.plot([], [], color=c, label=f"{k} ({kinds.count(k)})")
-ax.set_xlim(-3 * math.pi / 8, 5 * math.pi / 8)
-ax.set_ylim(omega_min, omega_max)
-ax.set_xticks([-math.pi / 4, 0, math.pi / 4, math.pi / 2])
-ax.set_xticklabels(["3π/4", "0", "π/4", "π/2"])
-ax.set_xlabel(r"$\theta_{\rm ap}$ mod $\pi$")
-ax.set_ylabel(r"$\omega_{\rm ap}/n$")
+theta_omega_axes(ax, omega_min, omega_max)
 ax.legend(fontsize=8, loc="upper left")
 ax.set_title(f"{len(rows)} islands on 4 lines, step {scan_step} n", fontsize=10)
 
@@ -318,12 +323,7 @@ for ax, (lo, hi) in zip(axs[1], zooms):
         if lo <= r["center_omega_n"] <= hi and r["kind"] != "switching":
             ax.annotate(r["commensurability"], (float(xmap(r["center_theta_rad"])) + 0.22,
                                                 r["center_omega_n"]), fontsize=6, va="center")
-    ax.set_xlim(-3 * math.pi / 8, 5 * math.pi / 8)
-    ax.set_ylim(lo, hi)
-    ax.set_xticks([-math.pi / 4, 0, math.pi / 4, math.pi / 2])
-    ax.set_xticklabels(["3π/4", "0", "π/4", "π/2"])
-    ax.set_xlabel(r"$\theta_{\rm ap}$ mod $\pi$")
-    ax.set_ylabel(r"$\omega_{\rm ap}/n$")
+    theta_omega_axes(ax, lo, hi)
     ax.set_title(f"sections of the stable starts, {lo:g}–{hi:g} n", fontsize=10)
 fig.tight_layout()
 report.savefig(fig, SECTION, "islands", mode)

@@ -36,13 +36,13 @@ test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow and not notebook"
 
 figures: $(STAMP)
-	$(BIN)/python -m hy51lib.pipeline run --mode paper
+	$(BIN)/python -m hy51lib.publish.pipeline run --mode paper
 
 figures-quick: $(STAMP)
-	$(BIN)/python -m hy51lib.pipeline run --mode ci
+	$(BIN)/python -m hy51lib.publish.pipeline run --mode ci
 
 report: $(STAMP)
-	$(BIN)/python -m hy51lib.pipeline report
+	$(BIN)/python -m hy51lib.publish.pipeline report
 
 bench: $(STAMP)
 	@for f in benchmarks/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done

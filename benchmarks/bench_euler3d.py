@@ -17,7 +17,8 @@ import sys
 
 import numpy as np
 
-from hy51lib import HY51_3D, euler3d, peers, planar
+from hy51lib import HY51_3D, euler3d, planar
+from hy51lib.testing import peers
 
 ANGLES0 = (-0.01, -0.01, math.pi)
 OMEGA0 = (0.01, -0.005, 964.0)

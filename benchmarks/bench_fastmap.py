@@ -28,7 +28,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from hy51lib import HY51, ensemble, fastmap, planar, tables
+from hy51lib import HY51, fastmap, planar, tables
+from hy51lib.run import ensemble
 
 
 def scipy_map_ns(table, n_orbits=20_000, band=-1, w0=1000.0, th0=0.4):

@@ -10,7 +10,7 @@ Times, at 2006 HY51 from theta = pi (aphelion), for ``--orbits`` consecutive orb
 * ``planar.integrate_stops_dop853``: the plain planar equation (2 components), DOP853
   (the like-for-like comparison: the tangent kernel takes exactly its steps);
 * ``planar.integrate_stops``: the library's default plain kernel, the adaptive Taylor
-  series of ``hy51lib.taylor`` (at its default tolerance);
+  series of ``hy51lib.core.taylor`` (at its default tolerance);
 * ``gali.gali2_orbits``: the planar equation plus two tangent vectors (6 components),
   DOP853, renormalised at each aphelion (threshold 0: never stops early);
 * heyoka's ``taylor_adaptive`` (compact_mode=False) on the same 2- and 6-component
@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from hy51lib import HY51, gali, planar
-from hy51lib.peers import best_of_interleaved
+from hy51lib.testing.peers import best_of_interleaved
 
 
 def heyoka_systems(body, tol):

@@ -43,7 +43,9 @@ import time
 
 import numpy as np
 
-from hy51lib import HY51, peers, planar, taylor
+from hy51lib import HY51, planar
+from hy51lib.testing import peers
+from hy51lib.core import taylor
 
 N_ORBITS = 5
 REPEATS = 3
@@ -133,7 +135,7 @@ def time_at_error(points, target):
 def make_runners(w0, stops, tols, kind):
     """One closure per (integrator, tol): run() -> (states (n, 2), steps)."""
     p_taylor = np.array([HY51.e, HY51.sigma, math.sqrt(1.0 - HY51.e ** 2)])
-    p_dop = planar._kernel_params(HY51)
+    p_dop = planar.kernel_params(HY51)
     runners = []
     for tol in tols["heyoka"]:
         ta = heyoka_integrator(tol)

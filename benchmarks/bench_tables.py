@@ -4,7 +4,7 @@ Usage::
 
     .venv/bin/python benchmarks/bench_tables.py [--mode paper|ci] [--rows 3]
 
-Times ``tables._fill_row`` (one row = n_phi direct integrations, ``planar.one_orbit``)
+Times ``spline.fill_row`` (one row = n_phi direct integrations, ``planar.one_orbit``)
 for ``--rows`` rows spread over each band of the mode's grid, on one thread
 (``time.thread_time``), fits the cost per orbit as a function of |ω|, and
 extrapolates the whole table on all cores (assuming perfect scaling).  Prints the
@@ -19,7 +19,9 @@ import time
 
 import numpy as np
 
-from hy51lib import HY51, ensemble, planar, tables
+from hy51lib import HY51, planar, tables
+from hy51lib.core import spline
+from hy51lib.run import ensemble
 
 
 def main(argv=None):
@@ -30,15 +32,15 @@ def main(argv=None):
     ap.add_argument("--cores", type=int, default=0, help="0: this machine's")
     args = ap.parse_args(argv)
     spec = tables.GRIDS[args.mode]
-    p = planar._kernel_params(HY51)
+    p = planar.kernel_params(HY51)
     dw = np.empty(256)
     dp = np.empty(256)
-    tables._fill_row(100.0, 4, p, spec.rtol, spec.atol, dw, dp)         # compile / load
+    spline.fill_row(100.0, 4, p, spec.rtol, spec.atol, dw, dp)         # compile / load
     samples = []
     for band in spec.bands:
         for w in np.linspace(band.omega_lo, band.omega_hi, args.rows):
             c0 = time.thread_time()
-            tables._fill_row(float(w), band.n_phi, p, spec.rtol, spec.atol, dw, dp)
+            spline.fill_row(float(w), band.n_phi, p, spec.rtol, spec.atol, dw, dp)
             samples.append((abs(float(w)), (time.thread_time() - c0) / band.n_phi))
     s = np.array(samples)
     coef = np.polyfit(s[:, 0], s[:, 1], 1)                   # cost per orbit ~ a |w| + b

@@ -3,9 +3,21 @@
 Reference companion to Makarov, Goldin & Veras, "Spin-orbit resonances of
 high-eccentricity asteroids: regular, switching, and jumping".
 
-Kernels (numba, pure functions of floats and arrays): ``kepler``, ``integrate``,
-``planar``.  Orchestration (parameters, classification, reports): ``body``,
-``classify``, ``report``.
+Layers, each importing only the ones below it (``tests/test_layers.py``):
+
+* ``core/``: numba kernels only (floats and arrays in; no I/O, threads or caches):
+  ``kepler``, ``dop853``, ``taylor``, the right-hand sides and their integrators
+  (``planar``, ``tangent``, ``euler3d``), ``spline``, ``tuplemap`` (the map walker),
+  ``track``.
+* ``body``, ``_validate``, ``bisect``: parameters, the one set of input checks, the one
+  bisection.
+* ``run/``: how work runs: ``store`` (hashes, atomic caches), ``ensemble`` (seeds,
+  executors, checkpoints), ``paths`` (the folders), ``outputs`` (results and figures).
+* the validated public API: ``planar``, ``euler3d``, ``gali``, ``tables``, ``fastmap``,
+  ``islands``, ``catalogue``, ``classify``, ``direct``, returning result dataclasses.
+* ``studies/``: one ``compute(params) -> dict`` per section of the paper.
+* ``publish/``: ``report`` (results -> REPRODUCTION.md), ``pipeline`` (papermill).
+* ``testing/``: ``peers`` (the heyoka.py references of the tests and benchmarks).
 """
 import hashlib as _hashlib
 import os as _os
@@ -26,8 +38,9 @@ def _configure_numba_cache():
     if _os.environ.get("NUMBA_CACHE_DIR"):
         return
     h = _hashlib.sha256(numba.__version__.encode())
-    for f in sorted(_Path(__file__).parent.glob("*.py")):
-        h.update(f.name.encode())
+    pkg = _Path(__file__).parent
+    for f in sorted(pkg.rglob("*.py")):      # every subfolder: core/ kernels call each other
+        h.update(f.relative_to(pkg).as_posix().encode())
         h.update(f.read_bytes())
     base = _Path(_os.environ.get("HY51_CACHE_HOME")
                  or _Path(_os.environ.get("XDG_CACHE_HOME") or _Path.home() / ".cache") / "hy51lib")

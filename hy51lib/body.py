@@ -8,42 +8,15 @@ of time.  Every kernel works in dimensionless form: the mean anomaly
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Body", "HY51", "HY51_3D", "moments_from_ratios", "check_finite",
-           "check_n_orbits"]
+from ._validate import check_finite
+
+__all__ = ["Body", "HY51", "HY51_3D", "moments_from_ratios"]
 
 DAYS_PER_YEAR = 365.25
-
-
-def _is_real(x):
-    return isinstance(x, numbers.Real) and not isinstance(x, bool)
-
-
-def check_finite(name, value):
-    """Return ``value`` as a float, or raise ``ValueError`` naming ``name``."""
-    if not _is_real(value) and not (isinstance(value, np.ndarray) and value.ndim == 0):
-        raise ValueError(f"{name} must be a finite real number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite (in (-inf, inf)), got {value!r}")
-    return v
-
-
-def check_n_orbits(n_orbits, name="n_orbits", minimum=0):
-    """Return ``n_orbits`` as an int, or raise ``ValueError`` (allowed: integer >= minimum)."""
-    if isinstance(n_orbits, bool) or not isinstance(n_orbits, numbers.Integral):
-        if isinstance(n_orbits, float) and n_orbits.is_integer():
-            n_orbits = int(n_orbits)
-        else:
-            raise ValueError(f"{name} must be an integer >= {minimum}, got {n_orbits!r}")
-    n_orbits = int(n_orbits)
-    if n_orbits < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {n_orbits}")
-    return n_orbits
 
 
 def moments_from_ratios(b_minus_a_over_c, c_minus_a_over_b, c_minus_b_over_a):

@@ -78,7 +78,7 @@ class Classification:
 
     def as_dict(self):
         """Plain-JSON form."""
-        from .report import to_jsonable
+        from .run.store import to_jsonable
         return to_jsonable({k: getattr(self, k) for k in self.__dataclass_fields__})
 
 

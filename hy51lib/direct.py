@@ -9,9 +9,10 @@ import time
 
 import numpy as np
 
-from . import planar, store
+from . import planar
+from .run import store
 from .body import HY51
-from .integrate import INTEGRATOR_VERSION
+from .core.dop853 import INTEGRATOR_VERSION
 
 __all__ = ["apse_run"]
 

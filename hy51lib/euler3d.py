@@ -62,10 +62,11 @@ E = (2k+1) pi.
 import math
 
 import numpy as np
-from numba import njit
 
-from .body import HY51_3D, Body, check_finite, check_n_orbits
-from .integrate import STATUS_OK, make_dop853, status_message
+from ._validate import check_body, check_finite, check_flag, check_n_orbits, check_tol, check_vec3
+from .body import HY51_3D
+from .core.dop853 import STATUS_OK, status_message
+from .core.euler3d import MAX_STEPS_PER_STOP, euler3d_rhs, integrate_stops_3d
 
 __all__ = ["aphelion_section_3d", "quaternion_section", "euler3d_rhs", "integrate_stops_3d",
            "angles_to_quaternion", "quaternion_to_angles", "rotation_matrix", "obliquity",
@@ -78,147 +79,15 @@ __all__ = ["aphelion_section_3d", "quaternion_section", "euler3d_rhs", "integrat
 #: to 1e-13 for better (about 1.4x the cost).
 DEFAULT_RTOL = 1e-12
 DEFAULT_ATOL = 1e-12
-_MAX_STEPS_PER_STOP = 5_000_000
 _TWO_PI = 2.0 * math.pi
 
 
 # ----------------------------------------------------------------------------- kernels
 
-@njit(cache=True, nogil=True)
-def euler3d_rhs(E, y, p, dy):
-    """Right-hand side of the 3D equations in the eccentric anomaly.
-
-    Parameters
-    ----------
-    E : float
-        Eccentric anomaly, rad.
-    y : ndarray, shape (8,)
-        (q0, q1, q2, q3, w1, w2, w3, psi): body-to-orbit quaternion (scalar first),
-        body rates in units of n, accumulated spin phase (rad).
-    p : ndarray, shape (6,)
-        (e, sqrt(1 - e^2), k1, k2, k3, torque) with k1 = (B-C)/A, k2 = (C-A)/B,
-        k3 = (A-B)/C; torque = 1.0 (solar torque) or 0.0 (free rigid body).
-    dy : ndarray, shape (8,)
-        Output d/dE of the state.
-
-    Notes
-    -----
-    dq/dE = (rho/2) q (x) (0, w);  dw1/dE = k1 (rho w2 w3 - 3 tq v2 v3 / rho^4) and
-    cyclically;  dpsi/dE = rho w3;  with v = R(q/|q|)^T (cos E - e, sqrt(1-e^2) sin E, 0).
-    """
-    e = p[0]
-    cE = math.cos(E)
-    sE = math.sin(E)
-    rho = 1.0 - e * cE
-    q0 = y[0]
-    q1 = y[1]
-    q2 = y[2]
-    q3 = y[3]
-    w1 = y[4]
-    w2 = y[5]
-    w3 = y[6]
-    hr = 0.5 * rho
-    dy[0] = hr * (-q1 * w1 - q2 * w2 - q3 * w3)
-    dy[1] = hr * (q0 * w1 + q2 * w3 - q3 * w2)
-    dy[2] = hr * (q0 * w2 + q3 * w1 - q1 * w3)
-    dy[3] = hr * (q0 * w3 + q1 * w2 - q2 * w1)
-    g1 = rho * w2 * w3
-    g2 = rho * w3 * w1
-    g3 = rho * w1 * w2
-    if p[5] != 0.0:
-        x = cE - e
-        s = p[1] * sE
-        two = 2.0 / (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-        # First two rows of R(q/|q|), i.e. v = R^T (x, s, 0).
-        r11 = 1.0 - two * (q2 * q2 + q3 * q3)
-        r12 = two * (q1 * q2 - q0 * q3)
-        r13 = two * (q1 * q3 + q0 * q2)
-        r21 = two * (q1 * q2 + q0 * q3)
-        r22 = 1.0 - two * (q1 * q1 + q3 * q3)
-        r23 = two * (q2 * q3 - q0 * q1)
-        v1 = r11 * x + r21 * s
-        v2 = r12 * x + r22 * s
-        v3 = r13 * x + r23 * s
-        r2 = rho * rho
-        c = 3.0 * p[5] / (r2 * r2)
-        g1 -= c * v2 * v3
-        g2 -= c * v3 * v1
-        g3 -= c * v1 * v2
-    dy[4] = p[2] * g1
-    dy[5] = p[3] * g2
-    dy[6] = p[4] * g3
-    dy[7] = rho * w3
-
-
-_dop853_3d = make_dop853(euler3d_rhs)
-
-
-@njit(cache=True, nogil=True)
-def integrate_stops_3d(y0, E0, E_stops, p, rtol, atol, max_steps, out):
-    """Integrate the 3D equations from ``y0`` at ``E0``, renormalising q at every stop.
-
-    Parameters
-    ----------
-    y0 : ndarray, shape (8,)
-        (q0, q1, q2, q3, w1, w2, w3, psi) at ``E0``; q need not be normalised.
-    E0 : float
-        Initial eccentric anomaly, rad.
-    E_stops : ndarray, shape (m,)
-        Increasing eccentric anomalies > E0, rad.
-    p : ndarray, shape (6,)
-        See ``euler3d_rhs``.
-    rtol, atol : float
-        Local error tolerances (RMS norm over the 8 components).
-    max_steps : int
-        Step budget between consecutive stops.
-    out : ndarray, shape (m, 8)
-        The states at the stops: q normalised, psi unwrapped.
-
-    Returns
-    -------
-    status, n_done, n_steps : int
-        ``STATUS_OK`` or an error code (``integrate.status_message``), rows of ``out``
-        filled, steps taken (accepted and rejected).
-    """
-    n = 8
-    y = y0.copy()
-    nq = math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2] + y[3] * y[3])
-    for j in range(4):
-        y[j] /= nq
-    offset = _TWO_PI * math.floor(y[7] / _TWO_PI)
-    y[7] -= offset
-    wrap = np.zeros(n)
-    stop = np.empty(1)
-    buf = np.empty((1, n))
-    h = 0.0
-    x = E0
-    total = 0
-    for i in range(E_stops.size):
-        stop[0] = E_stops[i]
-        status, done, steps, h = _dop853_3d(x, y, stop, p, rtol, atol, wrap, h,
-                                            max_steps, buf)
-        total += steps
-        if status != STATUS_OK:
-            return status, i, total
-        for j in range(n):
-            y[j] = buf[0, j]
-        nq = math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2] + y[3] * y[3])
-        for j in range(4):
-            y[j] /= nq
-        k = math.floor(y[7] / _TWO_PI)
-        if k != 0.0:
-            y[7] -= k * _TWO_PI
-            offset += k * _TWO_PI
-        for j in range(n):
-            out[i, j] = y[j]
-        out[i, 7] += offset
-        x = E_stops[i]
-    return STATUS_OK, E_stops.size, total
-
 
 # ----------------------------------------------------------------------------- geometry
 
-def _qmul(a, b):
+def quaternion_product(a, b):
     """Quaternion product a (x) b, scalar first, broadcasting over leading axes."""
     a0, a1, a2, a3 = np.moveaxis(a, -1, 0)
     b0, b1, b2, b3 = np.moveaxis(b, -1, 0)
@@ -248,7 +117,7 @@ def angles_to_quaternion(angles):
     qx = np.stack([np.cos(h[..., 0]), np.sin(h[..., 0]), z, z], axis=-1)
     qy = np.stack([np.cos(h[..., 1]), z, np.sin(h[..., 1]), z], axis=-1)
     qz = np.stack([np.cos(h[..., 2]), z, z, np.sin(h[..., 2])], axis=-1)
-    return _qmul(_qmul(qx, qy), qz)
+    return quaternion_product(quaternion_product(qx, qy), qz)
 
 
 def rotation_matrix(q):
@@ -370,41 +239,8 @@ def kernel_params(body, torque=True):
                      (A - B) / C, 1.0 if torque else 0.0])
 
 
-def _check_vec3(name, value, unit):
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 finite real numbers ({unit}), got {value!r}") from None
-    if a.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,) ({unit}), got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite (in (-inf, inf)) ({unit}), got {a.tolist()}")
-    return a
-
-
 def _check_body(body):
-    if not isinstance(body, Body):
-        raise ValueError(f"body must be a hy51lib.Body, got {type(body).__name__}")
-    if body.moments is None:
-        raise ValueError("body must have principal moments (A, B, C) for the 3D model "
-                         "(e.g. hy51lib.HY51_3D), got moments=None")
-    return body
-
-
-def _check_tol(rtol, atol):
-    rtol = check_finite("rtol", rtol)
-    atol = check_finite("atol", atol)
-    if not 1e-16 <= rtol <= 1e-3:
-        raise ValueError(f"rtol must be in [1e-16, 1e-3], got {rtol!r}")
-    if not 0.0 <= atol <= 1e-3:
-        raise ValueError(f"atol must be in [0, 1e-3], got {atol!r}")
-    return rtol, atol
-
-
-def _check_flag(name, value):
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
+    return check_body(body, moments=True)
 
 
 def _stops(n_orbits, perihelia):
@@ -425,7 +261,7 @@ def _run(q0, w0, psi0, stops, body, rtol, atol, torque):
     out = np.empty((stops.size, 8))
     p = kernel_params(body, torque)
     status, done, steps = integrate_stops_3d(y0, -math.pi, stops, p, rtol, atol,
-                                             _MAX_STEPS_PER_STOP, out)
+                                             MAX_STEPS_PER_STOP, out)
     if status != STATUS_OK:
         raise RuntimeError(f"3D integration failed after {done} stops: {status_message(status)}")
     return out, steps
@@ -476,12 +312,12 @@ def quaternion_section(q0, omega0, n_orbits, body=HY51_3D, rtol=DEFAULT_RTOL,
         raise ValueError(f"q0 must have shape (4,), got shape {q0.shape}")
     if not np.all(np.isfinite(q0)) or not np.linalg.norm(q0) > 0.0:
         raise ValueError(f"q0 must be finite and non-zero, got {q0.tolist()}")
-    w0 = _check_vec3("omega0", omega0, "units of n")
+    w0 = check_vec3("omega0", omega0, "units of n")
     n_orbits = check_n_orbits(n_orbits)
     body = _check_body(body)
-    rtol, atol = _check_tol(rtol, atol)
-    torque = _check_flag("torque", torque)
-    perihelia = _check_flag("perihelia", perihelia)
+    rtol, atol = check_tol(rtol, atol)
+    torque = check_flag("torque", torque)
+    perihelia = check_flag("perihelia", perihelia)
     psi0 = check_finite("psi0", psi0)
     q0 = q0 / np.linalg.norm(q0)
     return _section(q0, w0, psi0, n_orbits, body, rtol, atol, torque, perihelia)
@@ -571,13 +407,13 @@ def aphelion_section_3d(angles0, omega0, n_orbits, body=HY51_3D, rtol=DEFAULT_RT
     RuntimeError
         If the integrator fails (step budget, non-finite state).
     """
-    y0 = _check_vec3("angles0", angles0, "rad")
-    w0 = _check_vec3("omega0", omega0, "units of n")
+    y0 = check_vec3("angles0", angles0, "rad")
+    w0 = check_vec3("omega0", omega0, "units of n")
     n_orbits = check_n_orbits(n_orbits)
     body = _check_body(body)
-    rtol, atol = _check_tol(rtol, atol)
-    torque = _check_flag("torque", torque)
-    perihelia = _check_flag("perihelia", perihelia)
+    rtol, atol = check_tol(rtol, atol)
+    torque = check_flag("torque", torque)
+    perihelia = check_flag("perihelia", perihelia)
     q0 = angles_to_quaternion(y0)
     res = _section(q0, w0, float(y0[2]), n_orbits, body, rtol, atol, torque, perihelia)
     q, w, psi = res[0], res[1], res[2]

@@ -45,16 +45,18 @@ tangent equations and of their DOP853 integrator) or from the growth of a tangen
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
-from numba import njit
 
-from .body import HY51, Body, check_finite, check_n_orbits
-from .integrate import (INTEGRATOR_VERSION, STATUS_NONFINITE, STATUS_OK, make_dop853,
-                        status_message)
+from ._validate import (check_body, check_finite, check_n_orbits, check_seed, check_start,
+                        check_threshold, check_tol)
+from .bisect import bisect_boundary
+from .body import HY51, Body
+from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
 from . import planar
-from .planar import _MAX_STEPS_PER_ORBIT, one_orbit, planar_step_limit
+from .core.tangent import (gali2_orbits, gali2_series, gali2_standard,
+                           make_gali2, shadow_lyapunov, tangent_orbits,
+                           tangent_rhs)
 
 #: Default tolerances of the tangent (DOP853) integration: those of the planar DOP853
 #: kernel (``planar.DOP853_RTOL``, ``planar.DEFAULT_ATOL``).
@@ -64,7 +66,7 @@ DEFAULT_ATOL = planar.DEFAULT_ATOL
 __all__ = ["tangent_rhs", "make_gali2", "gali2_orbits", "gali2", "GaliResult",
            "tangent_map", "lyapunov_max", "standard_map_gali2", "standard_map_lyapunov",
            "kernel_params", "orientation_from_seed", "gali2_count", "count_task",
-           "bisect_boundary", "GALI_VERSION", "KERNEL_VERSION", "DEFAULT_RTOL",
+           "bisect_task", "GALI_VERSION", "KERNEL_VERSION", "DEFAULT_RTOL",
            "DEFAULT_ATOL"]
 
 #: Bumped whenever a change here can change results (cache keys use it).
@@ -83,338 +85,8 @@ _TWO_PI = 2.0 * math.pi
 
 # ----------------------------------------------------------------------------- kernels
 
-@njit(cache=True, nogil=True)
-def tangent_rhs(E, y, p, dy):
-    """Planar equation plus two tangent vectors, in the eccentric anomaly.
-
-    Parameters
-    ----------
-    E : float
-        Eccentric anomaly, rad.
-    y : ndarray, shape (6,)
-        (theta, w, dtheta_1, dw_1, dtheta_2, dw_2); w = omega/n.
-    p : ndarray, shape (4,)
-        (e, sigma, sqrt(1 - e^2), largest torque phase per step); see ``kernel_params``.
-    dy : ndarray, shape (6,)
-        Output: the derivatives with respect to E.
-
-    Notes
-    -----
-    With x = cos E - e, s = sqrt(1-e^2) sin E (rho cos f = x, rho sin f = s):
-    rho^2 sin 2(theta - f) = sin 2theta (x^2 - s^2) - cos 2theta (2xs) and
-    rho^2 cos 2(theta - f) = cos 2theta (x^2 - s^2) + sin 2theta (2xs).
-    """
-    e = p[0]
-    cE = math.cos(E)
-    sE = math.sin(E)
-    rho = 1.0 - e * cE
-    x = cE - e
-    s = p[2] * sE
-    th2 = 2.0 * y[0]
-    s2t = math.sin(th2)
-    c2t = math.cos(th2)
-    a = x * x - s * s
-    b = 2.0 * x * s
-    r2 = rho * rho
-    r4 = r2 * r2
-    sig = p[1]
-    dy[0] = y[1] * rho
-    dy[1] = -1.5 * sig * (s2t * a - c2t * b) / r4
-    k = -3.0 * sig * (c2t * a + s2t * b) / r4
-    dy[2] = rho * y[3]
-    dy[3] = k * y[2]
-    dy[4] = rho * y[5]
-    dy[5] = k * y[4]
-
-
-# The same per-step cap on the torque phase 2(theta - f) as the plain planar kernel
-# (``planar.planar_step_limit`` reads only dtheta/dE and p), so both take the same steps.
-_dop853_tangent = make_dop853(tangent_rhs, planar_step_limit)
-
-# Context array of the planar one-orbit step (ctx, float64):
-#   0: E at the current aphelion     1: proposed step h (0: estimate)
-#   2: rtol / sqrt(3)   3: atol / sqrt(3)   4: step budget per orbit
-#   5: steps taken (accumulated)     6: norm at which the tangent vectors are carried
-_CTX_SIZE = 7
-
-# Step-size control.  The stepper's error norm is the RMS over all six components of
-# err_i / (atol + rtol |y_i|).  The tangent equations are linear, so the tangent
-# vectors can be carried at any norm; they are carried at 1e-6 atol, where their
-# local errors (~ rtol relative) are negligible against atol, and the tolerances are
-# divided by sqrt(3) (6 components instead of 2 in the RMS).  The step-size control
-# then sees exactly what it sees for the plain planar equation at (rtol, atol): the
-# reference trajectory is integrated with the same steps and accuracy as
-# ``planar.integrate_stops``, and the tangent vectors ride along, propagated by the
-# same one-step linear maps for both vectors (the tangent map of the discrete
-# Runge-Kutta flow).  With atol = 0 they are carried at norm 1 and do enter the control.
-_TANGENT_NORM_PER_ATOL = 1e-6
-
-
-@njit(cache=True, nogil=True)
-def _planar_orbit_step(k, y, p, ctx):
-    """Advance (theta, w, two tangent vectors) by one orbit, aphelion to aphelion.
-
-    ``y`` (shape (6,)) is updated in place; theta is returned reduced to [0, 2 pi).
-    Returns an ``integrate`` status code.
-    """
-    stops = np.empty(1)
-    stops[0] = ctx[0] + _TWO_PI
-    wrap = np.zeros(6)
-    wrap[0] = _TWO_PI
-    out = np.empty((1, 6))
-    scale = ctx[6]
-    for j in range(2, 6):
-        y[j] *= scale
-    status, done, steps, h = _dop853_tangent(ctx[0], y, stops, p, ctx[2], ctx[3], wrap,
-                                             ctx[1], int(ctx[4]), out)
-    ctx[5] += steps
-    if status != STATUS_OK:
-        for j in range(2, 6):
-            y[j] /= scale
-        return status
-    ctx[0] = stops[0]
-    ctx[1] = h
-    y[0] = out[0, 0]
-    y[1] = out[0, 1]
-    for j in range(2, 6):
-        y[j] = out[0, j] / scale
-    y[0] -= _TWO_PI * math.floor(y[0] / _TWO_PI)
-    return STATUS_OK
-
-
-def make_gali2(step):
-    """Build the GALI(2) loop around a one-step "map + tangent map" function.
-
-    Parameters
-    ----------
-    step : numba-jitted function ``step(k, y, p, ctx) -> int``
-        Advances ``y = (x1, x2, u1, u2, v1, v2)`` (a point of a 2-D phase space and
-        two tangent vectors) by one iteration (the k-th, k = 1, 2, ...) in place and
-        returns a status (0 = ok).  ``p`` are parameters, ``ctx`` a float64 scratch
-        array the step may use to carry state between calls.
-
-    Returns
-    -------
-    numba-jitted function
-        ``run(y0, p, ctx, max_iter, threshold, series, lognorm) -> (status, count, value)``.
-    """
-    def _gali2_loop(y0, p, ctx, max_iter, threshold, series, lognorm):
-        """GALI(2) of the two tangent vectors in ``y0[2:6]`` over up to ``max_iter`` steps.
-
-        Parameters
-        ----------
-        y0 : ndarray, shape (6,)
-            Point and two linearly independent tangent vectors (normalised here).
-        p, ctx : ndarray
-            Passed to ``step``.
-        max_iter : int
-            Iterations allowed.
-        threshold : float
-            Stop at the first iteration whose GALI(2) is below it (0: never stop).
-        series : ndarray, shape (m,)
-            GALI(2) after iteration k is written to ``series[k]`` for k < m
-            (``series[0]``: the initial value); m = 0 records nothing.
-        lognorm : ndarray, shape (2,)
-            Accumulates the sum over iterations of log |u| and log |v| before each
-            renormalisation (their growth: the tangent Lyapunov estimate).
-
-        Returns
-        -------
-        status : int
-            0, or the step's error code (``integrate.status_message``).
-        count : int
-            Iterations done: the first k with GALI(2) < threshold, else ``max_iter``
-            (or the last good iteration on error).
-        value : float
-            GALI(2) after ``count`` iterations.
-        """
-        y = y0.copy()
-        n1 = math.hypot(y[2], y[3])
-        n2 = math.hypot(y[4], y[5])
-        y[2] /= n1
-        y[3] /= n1
-        y[4] /= n2
-        y[5] /= n2
-        g = abs(y[2] * y[5] - y[3] * y[4])
-        if series.size > 0:
-            series[0] = g
-        for k in range(1, max_iter + 1):
-            status = step(k, y, p, ctx)
-            if status != 0:
-                return status, k - 1, g
-            n1 = math.hypot(y[2], y[3])
-            n2 = math.hypot(y[4], y[5])
-            if not (math.isfinite(n1) and math.isfinite(n2)) or n1 == 0.0 or n2 == 0.0:
-                return STATUS_NONFINITE, k - 1, g
-            lognorm[0] += math.log(n1)
-            lognorm[1] += math.log(n2)
-            y[2] /= n1
-            y[3] /= n1
-            y[4] /= n2
-            y[5] /= n2
-            g = abs(y[2] * y[5] - y[3] * y[4])
-            if k < series.size:
-                series[k] = g
-            if g < threshold:
-                return 0, k, g
-        return 0, max_iter, g
-
-    _gali2_loop.__qualname__ = _gali2_loop.__name__ = f"gali2_{step.__name__}"
-    return njit(cache=True, nogil=True)(_gali2_loop)
-
-
-_gali2_planar = make_gali2(_planar_orbit_step)
-
-
-@njit(cache=True, nogil=True)
-def _planar_start(theta0, w0, phi, rtol, atol):
-    y = np.empty(6)
-    y[0] = theta0 - _TWO_PI * math.floor(theta0 / _TWO_PI)
-    y[1] = w0
-    y[2] = math.cos(phi)
-    y[3] = math.sin(phi)
-    y[4] = -math.sin(phi)
-    y[5] = math.cos(phi)
-    ctx = np.zeros(_CTX_SIZE)
-    ctx[0] = -math.pi
-    ctx[1] = 0.0
-    ctx[2] = rtol / math.sqrt(3.0)
-    ctx[3] = atol / math.sqrt(3.0)
-    ctx[4] = _MAX_STEPS_PER_ORBIT
-    ctx[6] = _TANGENT_NORM_PER_ATOL * atol if atol > 0.0 else 1.0
-    return y, ctx
-
-
-@njit(cache=True, nogil=True)
-def gali2_orbits(theta0, w0, p, max_orbits, threshold, phi, rtol, atol):
-    """Orbits for GALI(2) to fall below ``threshold`` (jitted, nogil; no validation).
-
-    Parameters
-    ----------
-    theta0 : float
-        Angle of the long axis from the apsidal line at the first aphelion, rad.
-    w0 : float
-        Spin at the first aphelion, units of n.
-    p : ndarray, shape (4,)
-        (e, sigma, sqrt(1 - e^2), largest torque phase per step); see ``kernel_params``.
-    max_orbits : int
-        Orbits allowed (>= 1).
-    threshold : float
-        GALI(2) threshold (the paper: 1e-12).
-    phi : float
-        Orientation of the initial orthonormal pair: (cos phi, sin phi) and
-        (-sin phi, cos phi) in the (dtheta, dw) plane.
-    rtol, atol : float
-        Integrator tolerances.
-
-    Returns
-    -------
-    status : int
-        0, or an ``integrate`` error code.
-    count : int
-        First orbit whose GALI(2) at aphelion is below ``threshold``, else
-        ``max_orbits``.
-    value : float
-        GALI(2) at that aphelion.
-    """
-    y, ctx = _planar_start(theta0, w0, phi, rtol, atol)
-    series = np.empty(0)
-    lognorm = np.zeros(2)
-    return _gali2_planar(y, p, ctx, max_orbits, threshold, series, lognorm)
-
-
-@njit(cache=True, nogil=True)
-def _gali2_series(theta0, w0, p, max_orbits, threshold, phi, rtol, atol, series, lognorm):
-    y, ctx = _planar_start(theta0, w0, phi, rtol, atol)
-    status, count, g = _gali2_planar(y, p, ctx, max_orbits, threshold, series, lognorm)
-    return status, count, g, ctx[5]
-
-
-@njit(cache=True, nogil=True)
-def _tangent_orbits(theta0, w0, p, n_orbits, rtol, atol, out):
-    """Jacobian of the aphelion map after each of ``n_orbits`` orbits (no renormalisation).
-
-    ``out`` (shape (n_orbits, 2, 2)) receives d(theta_k, w_k)/d(theta_0, w_0).
-    """
-    y, ctx = _planar_start(theta0, w0, 0.0, rtol, atol)
-    for k in range(1, n_orbits + 1):
-        status = _planar_orbit_step(k, y, p, ctx)
-        if status != STATUS_OK:
-            return status, k - 1
-        out[k - 1, 0, 0] = y[2]
-        out[k - 1, 1, 0] = y[3]
-        out[k - 1, 0, 1] = y[4]
-        out[k - 1, 1, 1] = y[5]
-    return STATUS_OK, n_orbits
-
-
-@njit(cache=True, nogil=True)
-def _shadow_lyapunov(theta0, w0, p, n_orbits, d0, rtol, atol, logs):
-    """Benettin's two-trajectory estimate: log of the separation growth in each orbit.
-
-    The shadow starts ``d0`` away along (1, 1)/sqrt(2) in (theta, w) and is pulled back
-    to distance ``d0`` along the current separation after every orbit.  Both runs use
-    ``planar.one_orbit``, the default plain kernel (the adaptive Taylor series of
-    ``hy51lib.taylor``), with tolerance ``rtol``: another integrator than the tangent
-    system's DOP853, so the two estimates share no code but the equation.
-    """
-    th = theta0
-    w = w0
-    ths = theta0 + d0 / math.sqrt(2.0)
-    ws = w0 + d0 / math.sqrt(2.0)
-    for k in range(n_orbits):
-        th1, w1, st1 = one_orbit(th, w, p, rtol, atol, _MAX_STEPS_PER_ORBIT)
-        th2, w2, st2 = one_orbit(ths, ws, p, rtol, atol, _MAX_STEPS_PER_ORBIT)
-        if st1 != STATUS_OK:
-            return st1, k
-        if st2 != STATUS_OK:
-            return st2, k
-        dth = th2 - th1
-        dw = w2 - w1
-        d = math.hypot(dth, dw)
-        logs[k] = math.log(d / d0)
-        shift = _TWO_PI * math.floor(th1 / _TWO_PI)
-        th = th1 - shift
-        w = w1
-        ths = th + dth * (d0 / d)
-        ws = w + dw * (d0 / d)
-    return STATUS_OK, n_orbits
-
 
 # ---------------------------------------------------------------- the standard map
-
-@njit(cache=True, nogil=True)
-def _standard_map_step(k, y, p, ctx):
-    """Chirikov standard map p' = p + K sin x, x' = x + p' (mod 2 pi) and its tangent map."""
-    K = p[0]
-    x = y[0]
-    c = K * math.cos(x)
-    pn = y[1] + K * math.sin(x)
-    xn = x + pn
-    y[0] = xn - _TWO_PI * math.floor(xn / _TWO_PI)
-    y[1] = pn - _TWO_PI * math.floor((pn + math.pi) / _TWO_PI)
-    for j in (2, 4):
-        dx = y[j]
-        dp = y[j + 1] + c * dx
-        y[j] = dx + dp
-        y[j + 1] = dp
-    return 0
-
-
-_gali2_standard = make_gali2(_standard_map_step)
-
-
-def _check_threshold(threshold):
-    threshold = check_finite("threshold", threshold)
-    if not 0.0 <= threshold < 1.0:
-        raise ValueError(f"threshold must be in [0, 1), got {threshold!r}")
-    return threshold
-
-
-def _check_seed(seed):
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or int(seed) < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
-    return int(seed)
 
 
 def standard_map_gali2(x0, p0, K, n_iter, threshold=1e-12, seed=0):
@@ -445,12 +117,12 @@ def standard_map_gali2(x0, p0, K, n_iter, threshold=1e-12, seed=0):
     if K < 0.0:
         raise ValueError(f"K must be >= 0, got {K!r}")
     n_iter = check_n_orbits(n_iter, "n_iter", minimum=1)
-    threshold = _check_threshold(threshold)
-    phi = orientation_from_seed(_check_seed(seed))
+    threshold = check_threshold(threshold)
+    phi = orientation_from_seed(check_seed(seed))
     y = np.array([x0, p0, math.cos(phi), math.sin(phi), -math.sin(phi), math.cos(phi)])
     series = np.full(n_iter + 1, np.nan)
     lognorm = np.zeros(2)
-    status, count, g = _gali2_standard(y, np.array([K]), np.zeros(1), n_iter, threshold,
+    status, count, g = gali2_standard(y, np.array([K]), np.zeros(1), n_iter, threshold,
                                        series, lognorm)
     return GaliResult(series=series[:count + 1].copy(), count=int(count),
                       reached=bool(g < threshold), value=float(g),
@@ -510,39 +182,13 @@ def kernel_params(body):
     (e, sigma, sqrt(1 - e^2), largest torque phase per step), shape (4,); see
     ``planar.kernel_params``.
     """
-    return planar.kernel_params(_check_body(body))
+    return planar.kernel_params(check_body(body))
 
 
 def orientation_from_seed(seed):
     """The random orientation angle (rad, in [0, 2 pi)) of the initial pair for ``seed``."""
-    rng = np.random.default_rng(np.random.SeedSequence(_check_seed(seed)))
+    rng = np.random.default_rng(np.random.SeedSequence(check_seed(seed)))
     return float(rng.uniform(0.0, _TWO_PI))
-
-
-def _check_body(body):
-    if not isinstance(body, Body):
-        raise ValueError(f"body must be a hy51lib.Body, got {type(body).__name__}")
-    return body
-
-
-def _check_tol(rtol, atol):
-    rtol = check_finite("rtol", rtol)
-    atol = check_finite("atol", atol)
-    if not 1e-16 <= rtol <= 1e-3:
-        raise ValueError(f"rtol must be in [1e-16, 1e-3], got {rtol!r}")
-    if not 0.0 <= atol <= 1e-3:
-        raise ValueError(f"atol must be in [0, 1e-3], got {atol!r}")
-    if rtol == 0.0 and atol == 0.0:  # pragma: no cover - excluded by the rtol range
-        raise ValueError("rtol and atol cannot both be 0")
-    return rtol, atol
-
-
-def _check_start(theta0, omega0):
-    theta0 = check_finite("theta0", theta0)
-    omega0 = check_finite("omega0", omega0)
-    if abs(omega0) > 1e5:
-        raise ValueError(f"omega0 must be in [-1e5, 1e5] (units of n), got {omega0!r}")
-    return theta0, omega0
 
 
 def gali2(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
@@ -579,16 +225,16 @@ def gali2(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
     RuntimeError
         If the integrator fails.
     """
-    theta0, omega0 = _check_start(theta0, omega0)
-    body = _check_body(body)
+    theta0, omega0 = check_start(theta0, omega0)
+    body = check_body(body)
     max_orbits = check_n_orbits(max_orbits, "max_orbits", minimum=1)
-    threshold = _check_threshold(threshold)
+    threshold = check_threshold(threshold)
     phi = orientation_from_seed(seed)
-    rtol, atol = _check_tol(rtol, atol)
+    rtol, atol = check_tol(rtol, atol)
     p = kernel_params(body)
     series = np.full(max_orbits + 1, np.nan)
     lognorm = np.zeros(2)
-    status, count, g, steps = _gali2_series(theta0, omega0, p, max_orbits, threshold, phi,
+    status, count, g, steps = gali2_series(theta0, omega0, p, max_orbits, threshold, phi,
                                             rtol, atol, series, lognorm)
     if status != STATUS_OK:
         raise RuntimeError(f"GALI(2) integration failed after {count} orbits: "
@@ -617,12 +263,12 @@ def tangent_map(theta0, omega0, n_orbits, body=HY51, rtol=DEFAULT_RTOL, atol=DEF
         Row index: (theta, w) at aphelion k; column index: (theta_0, w_0).
         The map is area-preserving, so each determinant is 1 (up to the tolerance).
     """
-    theta0, omega0 = _check_start(theta0, omega0)
+    theta0, omega0 = check_start(theta0, omega0)
     n_orbits = check_n_orbits(n_orbits, minimum=1)
-    body = _check_body(body)
-    rtol, atol = _check_tol(rtol, atol)
+    body = check_body(body)
+    rtol, atol = check_tol(rtol, atol)
     out = np.empty((n_orbits, 2, 2))
-    status, done = _tangent_orbits(theta0, omega0, kernel_params(body), n_orbits, rtol, atol,
+    status, done = tangent_orbits(theta0, omega0, kernel_params(body), n_orbits, rtol, atol,
                                    out)
     if status != STATUS_OK:
         raise RuntimeError(f"tangent integration failed after {done} orbits: "
@@ -661,9 +307,9 @@ def lyapunov_max(theta0, omega0, n_orbits, body=HY51, method="shadow", d0=1e-7,
     float, or (float, ndarray or None)
         The exponent per orbit (the mean of log(d_k / d0)).
     """
-    theta0, omega0 = _check_start(theta0, omega0)
+    theta0, omega0 = check_start(theta0, omega0)
     n_orbits = check_n_orbits(n_orbits, minimum=1)
-    body = _check_body(body)
+    body = check_body(body)
     if method not in ("shadow", "tangent"):
         raise ValueError(f"method must be 'shadow' or 'tangent', got {method!r}")
     d0 = check_finite("d0", d0)
@@ -674,12 +320,12 @@ def lyapunov_max(theta0, omega0, n_orbits, body=HY51, method="shadow", d0=1e-7,
     else:
         rtol = DEFAULT_RTOL if rtol is None else rtol
     atol = DEFAULT_ATOL if atol is None else atol
-    rtol, atol = _check_tol(rtol, atol)
+    rtol, atol = check_tol(rtol, atol)
     p = kernel_params(body)
     if method == "tangent":
         series = np.empty(0)
         lognorm = np.zeros(2)
-        status, count, g, steps = _gali2_series(theta0, omega0, p, n_orbits, 0.0, 0.0, rtol,
+        status, count, g, steps = gali2_series(theta0, omega0, p, n_orbits, 0.0, 0.0, rtol,
                                                 atol, series, lognorm)
         if status != STATUS_OK:
             raise RuntimeError(f"tangent integration failed after {count} orbits: "
@@ -687,7 +333,7 @@ def lyapunov_max(theta0, omega0, n_orbits, body=HY51, method="shadow", d0=1e-7,
         lam = float(lognorm[0] / n_orbits)
         return (lam, None) if return_series else lam
     logs = np.empty(n_orbits)
-    status, done = _shadow_lyapunov(theta0, omega0, p, n_orbits, d0, rtol, atol, logs)
+    status, done = shadow_lyapunov(theta0, omega0, p, n_orbits, d0, rtol, atol, logs)
     if status != STATUS_OK:
         raise RuntimeError(f"shadow integration failed after {done} orbits: "
                            f"{status_message(status)}")
@@ -711,12 +357,12 @@ def gali2_count(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed
     value : float
         GALI(2) there.
     """
-    theta0, omega0 = _check_start(theta0, omega0)
-    body = _check_body(body)
+    theta0, omega0 = check_start(theta0, omega0)
+    body = check_body(body)
     max_orbits = check_n_orbits(max_orbits, "max_orbits", minimum=1)
-    threshold = _check_threshold(threshold)
+    threshold = check_threshold(threshold)
     phi = orientation_from_seed(seed) if phi is None else check_finite("phi", phi)
-    rtol, atol = _check_tol(rtol, atol)
+    rtol, atol = check_tol(rtol, atol)
     status, count, g = gali2_orbits(theta0, omega0, kernel_params(body), max_orbits,
                                     threshold, phi, rtol, atol)
     if status != STATUS_OK:
@@ -742,7 +388,7 @@ def count_task(task):
                        rtol=task.get("rtol", DEFAULT_RTOL), atol=task.get("atol", DEFAULT_ATOL))
 
 
-def bisect_boundary(task):
+def bisect_task(task):
     """Bisect in sigma or in e (the other fixed) for where the orbit count drops below a level.
 
     ``task`` is a ``count_task`` dict without the bisected parameter, plus ``param``
@@ -773,15 +419,13 @@ def bisect_boundary(task):
     n_steps = task.get("n_steps")
     if n_steps is None:
         n_steps = max(0, int(math.ceil(math.log2((hi - lo) / tol))))
-    c_lo = task.get("count_lo")
-    c_hi = task.get("count_hi")
-    n_eval = 0
-    for _ in range(int(n_steps)):
-        mid = 0.5 * (lo + hi)
-        c, _g = count_task({**task, param: mid})
-        n_eval += 1
-        if c >= level:
-            lo, c_lo = mid, c
-        else:
-            hi, c_hi = mid, c
-    return {"lo": lo, "hi": hi, "count_lo": c_lo, "count_hi": c_hi, "n_eval": n_eval}
+    n_steps = check_n_orbits(n_steps, "n_steps")
+
+    def holds(x):
+        c, _g = count_task({**task, param: x})
+        return c >= level, c
+
+    b = bisect_boundary(holds, lo, hi, n_halvings=n_steps, max_evals=n_steps + 1,
+                        inside_info=task.get("count_lo"), outside_info=task.get("count_hi"))
+    return {"lo": b.inside, "hi": b.outside, "count_lo": b.inside_info,
+            "count_hi": b.outside_info, "n_eval": b.n_evals}

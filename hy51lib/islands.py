@@ -46,21 +46,19 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
-from numba import njit
 
 from . import planar
-from .body import HY51, Body, check_finite, check_n_orbits
+from ._validate import check_body, check_finite, check_n_orbits
+from .bisect import ray_boundary
+from .body import HY51
 from .classify import classify
-from .integrate import STATUS_OK, status_message
+from .core.dop853 import STATUS_OK, status_message
+from .core.track import peri_angle, track_kernel
 
-__all__ = ["Island", "TrackResult", "Boundary", "track_kernel", "track", "follows",
-           "stays_in_island", "section_in_island", "bisect_boundary", "ray_boundary",
-           "candidate_rotations",
-           "symmetric_center", "perihelion_angle", "scan_start", "group_islands",
-           "wrap_pi", "REASONS", "ISLANDS_VERSION", "measure_side", "section_task",
-           "scan_task", "center_task", "catalogue_islands", "on_catalogue",
-           "on_symmetry_line", "apply_centre",
-           "CATALOGUE_COLUMNS"]
+__all__ = ["Island", "TrackResult", "track", "follows", "stays_in_island",
+           "section_in_island", "candidate_rotations", "symmetric_center", "perihelion_angle",
+           "scan_start", "wrap_pi", "REASONS", "ISLANDS_VERSION", "measure_side",
+           "section_task", "scan_task", "center_task"]
 
 #: Bumped whenever a change here can change results (cache keys use it).
 ISLANDS_VERSION = "islands-2"
@@ -81,125 +79,6 @@ _TWO_PI = 2.0 * math.pi
 def wrap_pi(x):
     """Angles into [-pi/2, pi/2) (orientations are defined mod pi)."""
     return (np.asarray(x, dtype=float) + math.pi / 2) % math.pi - math.pi / 2
-
-
-@njit(cache=True, nogil=True)
-def _wrap_half(x):
-    return (x + 0.5 * math.pi) % math.pi - 0.5 * math.pi
-
-
-# Cached safely: hy51lib keys numba's cache folder by a hash of all its sources (see
-# hy51lib/__init__.py), so a change in ``planar.integrate_stops`` recompiles this too.
-@njit(cache=True, nogil=True)
-def track_kernel(theta0, w0, p, n_orbits, kick, kick_orbits, rots, theta_ref, psi_max,
-                 w_lo, w_hi, rtol, atol, max_steps, out_ap, out_peri, alive):
-    """Integrate orbit by orbit from an aphelion state; stop when it leaves the band.
-
-    Parameters
-    ----------
-    theta0, w0 : float
-        Aphelion angle (rad) and spin (units of n) at E = -pi.
-    p : ndarray, shape (3,)
-        ``planar._kernel_params(body)``.
-    n_orbits : int
-        Orbits to integrate at most.
-    kick : float
-        Added to w at the perihelia of the first ``kick_orbits`` orbits (units of n).
-    kick_orbits : int
-        Number of kicked orbits (>= n_orbits: every orbit).
-    rots : ndarray, shape (m,)
-        Candidate rotations per orbit, rad (2 pi p/q); m >= 1.
-    theta_ref : float
-        Reference orientation of the resonant angles, rad.
-    psi_max : float
-        A candidate dies when its |psi| reaches this (rad).
-    w_lo, w_hi : float
-        Band of the aphelion spin (units of n).
-    rtol, atol : float
-    max_steps : int
-        Step budget per orbit.
-    out_ap : ndarray, shape (n_orbits + 1, 2)
-        Unwrapped theta and w at the aphelia (row 0: the start).
-    out_peri : ndarray, shape (n_orbits, 2)
-        The same at the perihelia (after the kick).
-    alive : ndarray of int64, shape (m,)
-        Output: 1 for the candidates still followed at the end, else 0.
-
-    Returns
-    -------
-    n_done : int
-        Orbits completed (rows 0..n_done of ``out_ap`` are filled).
-    reason : int
-        One of ``REASONS``.
-    status : int
-        Integrator status of the last call.
-    """
-    m = rots.size
-    psi = np.empty(m)
-    psi0 = _wrap_half(theta0 - theta_ref)
-    for j in range(m):
-        psi[j] = psi0
-        alive[j] = 1
-    out_ap[0, 0] = theta0
-    out_ap[0, 1] = w0
-    stop_p = np.empty(1)
-    stop_p[0] = 0.0
-    stop_a = np.empty(1)
-    stop_a[0] = math.pi
-    stops2 = np.empty(2)
-    stops2[0] = 0.0
-    stops2[1] = math.pi
-    buf1 = np.empty((1, 2))
-    buf2 = np.empty((2, 2))
-    th_unw = theta0
-    th = theta0 % (2.0 * math.pi)
-    w = w0
-    if not (w_lo <= w0 <= w_hi):
-        return 0, 1, 0
-    for k in range(n_orbits):
-        if kick == 0.0 or k >= kick_orbits:
-            status, done, steps = planar.integrate_stops(th, w, -math.pi, stops2, p, rtol,
-                                                         atol, max_steps, buf2)
-            if status != 0:
-                return k, 3, status
-            th_p = buf2[0, 0]
-            w_p = buf2[0, 1]
-            th_a = buf2[1, 0]
-            w_a = buf2[1, 1]
-        else:
-            status, done, steps = planar.integrate_stops(th, w, -math.pi, stop_p, p, rtol,
-                                                         atol, max_steps, buf1)
-            if status != 0:
-                return k, 3, status
-            th_p = buf1[0, 0]
-            w_p = buf1[0, 1] + kick
-            status, done, steps = planar.integrate_stops(th_p, w_p, 0.0, stop_a, p, rtol,
-                                                         atol, max_steps, buf1)
-            if status != 0:
-                return k, 3, status
-            th_a = buf1[0, 0]
-            w_a = buf1[0, 1]
-        out_peri[k, 0] = th_unw + (th_p - th)
-        out_peri[k, 1] = w_p
-        dth = th_a - th
-        th_unw += dth
-        th = th_a % (2.0 * math.pi)
-        w = w_a
-        out_ap[k + 1, 0] = th_unw
-        out_ap[k + 1, 1] = w
-        if not (w_lo <= w <= w_hi):
-            return k + 1, 1, 0
-        n_alive = 0
-        for j in range(m):
-            if alive[j] == 1:
-                psi[j] += dth - rots[j]
-                if abs(psi[j]) >= psi_max:
-                    alive[j] = 0
-                else:
-                    n_alive += 1
-        if n_alive == 0:
-            return k + 1, 2, 0
-    return n_orbits, 0, 0
 
 
 @dataclass(frozen=True)
@@ -279,12 +158,6 @@ def candidate_rotations(omega0, half_range=1.0, max_order=8):
     return [_fr_str(f) for f in sorted(seen)]
 
 
-def _check_body(body):
-    if not isinstance(body, Body):
-        raise ValueError(f"body must be a hy51lib.Body, got {type(body).__name__}")
-    return body
-
-
 def track(theta0, omega0, n_orbits, commensurabilities, *, body=HY51, kick=0.0,
           kick_orbits=None, theta_ref=None, psi_max=math.pi / 2, omega_band=None,
           rtol=planar.DEFAULT_RTOL, atol=planar.DEFAULT_ATOL):
@@ -321,7 +194,7 @@ def track(theta0, omega0, n_orbits, commensurabilities, *, body=HY51, kick=0.0,
     theta0 = check_finite("theta0", theta0)
     omega0 = check_finite("omega0", omega0)
     n_orbits = check_n_orbits(n_orbits, minimum=1)
-    body = _check_body(body)
+    body = check_body(body)
     kick = check_finite("kick", kick)
     kick_orbits = n_orbits if kick_orbits is None else check_n_orbits(kick_orbits, "kick_orbits")
     psi_max = check_finite("psi_max", psi_max)
@@ -337,13 +210,13 @@ def track(theta0, omega0, n_orbits, commensurabilities, *, body=HY51, kick=0.0,
         raise ValueError(f"omega_band must be (lo, hi) in n, got {omega_band!r}") from None
     if not lo < hi:
         raise ValueError(f"omega_band must have lo < hi, got {omega_band!r}")
-    rtol, atol = planar._check_tol(rtol, atol)
+    rtol, atol = planar.tolerances(rtol, atol)
     fracs = _as_fractions(commensurabilities)
     rots = np.array([_TWO_PI * float(f) for f in fracs])
     out_ap = np.empty((n_orbits + 1, 2))
     out_peri = np.empty((n_orbits, 2))
     alive = np.zeros(rots.size, dtype=np.int64)
-    n_done, reason, status = track_kernel(theta0, omega0, planar._kernel_params(body),
+    n_done, reason, status = track_kernel(theta0, omega0, planar.kernel_params(body),
                                           n_orbits, kick, kick_orbits, rots, theta_ref,
                                           psi_max, lo, hi,
                                           rtol, atol, _MAX_STEPS_PER_ORBIT, out_ap,
@@ -497,132 +370,8 @@ def section_in_island(theta_ap, omega_ap, island, theta_peri=None, omega_peri=No
 
 # ----------------------------------------------------------------------------- bisection
 
-@dataclass(frozen=True)
-class Boundary:
-    """A boundary located along a line: ``inside`` passes, ``outside`` fails.
-
-    Attributes
-    ----------
-    inside, outside : float
-        The final bracket (positions along the line; ``outside`` None if none failed).
-    value : float
-        Midpoint of the bracket (``inside`` when not found).
-    tolerance : float
-        |outside - inside| (the bracket width; inf when not found).
-    found : bool
-    n_evals : int
-        Predicate evaluations spent.
-    """
-
-    inside: float
-    outside: float | None
-    value: float
-    tolerance: float
-    found: bool
-    n_evals: int
-
-    def as_dict(self):
-        return {"inside": self.inside, "outside": self.outside, "value": self.value,
-                "tolerance": self.tolerance, "found": self.found, "n_evals": self.n_evals}
-
-
-def bisect_boundary(pred, inside, outside, tol, *, check_ends=False, max_evals=200):
-    """Bisect the boundary between a point where ``pred`` holds and one where it fails.
-
-    Parameters
-    ----------
-    pred : callable
-        ``pred(x) -> bool``.
-    inside, outside : float
-        ``pred(inside)`` is True and ``pred(outside)`` is False (checked with
-        ``check_ends``).
-    tol : float
-        > 0: stop when |outside - inside| <= tol.
-    check_ends : bool
-        Evaluate both ends first and raise ``ValueError`` if they do not bracket.
-
-    Returns
-    -------
-    Boundary
-    """
-    inside = check_finite("inside", inside)
-    outside = check_finite("outside", outside)
-    tol = check_finite("tol", tol)
-    if not tol > 0:
-        raise ValueError(f"tol must be > 0, got {tol!r}")
-    if inside == outside:
-        raise ValueError("inside and outside must differ")
-    n = 0
-    if check_ends:
-        n += 2
-        if not pred(inside):
-            raise ValueError(f"pred(inside={inside!r}) is False: not a bracket")
-        if pred(outside):
-            raise ValueError(f"pred(outside={outside!r}) is True: not a bracket")
-    while abs(outside - inside) > tol:
-        if n >= max_evals:
-            raise RuntimeError(f"bisection did not reach tol={tol} in {max_evals} evaluations")
-        mid = 0.5 * (inside + outside)
-        n += 1
-        if pred(mid):
-            inside = mid
-        else:
-            outside = mid
-    return Boundary(inside=inside, outside=outside, value=0.5 * (inside + outside),
-                    tolerance=abs(outside - inside), found=True, n_evals=n)
-
-
-def ray_boundary(pred, step, max_distance, tol, *, start=0.0):
-    """The first failure of ``pred(d)`` along a ray d = start + step, start + 2 step, ...
-
-    Steps outward from ``start`` (assumed inside, not evaluated) until ``pred`` fails
-    or ``max_distance`` is passed, then bisects the last bracket to ``tol``.  This is
-    the *innermost* boundary to within ``step`` (structure finer than ``step`` before
-    it is not resolved).
-
-    Returns
-    -------
-    Boundary
-        ``found`` False (``outside`` None) when ``pred`` held up to ``max_distance``.
-    """
-    step = check_finite("step", step)
-    max_distance = check_finite("max_distance", max_distance)
-    start = check_finite("start", start)
-    tol = check_finite("tol", tol)
-    if not step > 0 or not tol > 0:
-        raise ValueError(f"step and tol must be > 0, got step={step!r}, tol={tol!r}")
-    if not max_distance > start:
-        raise ValueError(f"max_distance must exceed start, got {max_distance!r} <= {start!r}")
-    last_in = start
-    n = 0
-    k = 1
-    while True:
-        d = min(start + k * step, max_distance)
-        n += 1
-        if not pred(d):
-            if abs(d - last_in) <= tol:
-                return Boundary(inside=last_in, outside=d, value=0.5 * (last_in + d),
-                                tolerance=abs(d - last_in), found=True, n_evals=n)
-            b = bisect_boundary(pred, last_in, d, tol)
-            return Boundary(inside=b.inside, outside=b.outside, value=b.value,
-                            tolerance=b.tolerance, found=True, n_evals=n + b.n_evals)
-        last_in = d
-        if d >= max_distance:
-            return Boundary(inside=last_in, outside=None, value=last_in,
-                            tolerance=math.inf, found=False, n_evals=n)
-        k += 1
-
 
 # ----------------------------------------------------------------------------- centres
-
-@njit(cache=True, nogil=True)
-def _peri_angle(theta_a, w, p, rtol, atol, max_steps):
-    stops = np.empty(1)
-    stops[0] = 0.0
-    out = np.empty((1, 2))
-    status, done, steps = planar.integrate_stops(theta_a, w, -math.pi, stops, p, rtol, atol,
-                                                 max_steps, out)
-    return out[0, 0], out[0, 1], status
 
 
 def perihelion_angle(theta_a, omega_a, body=HY51, rtol=planar.DEFAULT_RTOL,
@@ -630,7 +379,7 @@ def perihelion_angle(theta_a, omega_a, body=HY51, rtol=planar.DEFAULT_RTOL,
     """Unwrapped angle (rad) and spin (n) at the first perihelion from an aphelion start."""
     theta_a = check_finite("theta_a", theta_a)
     omega_a = check_finite("omega_a", omega_a)
-    th, w, status = _peri_angle(theta_a, omega_a, planar._kernel_params(_check_body(body)),
+    th, w, status = peri_angle(theta_a, omega_a, planar.kernel_params(check_body(body)),
                                 rtol, atol, _MAX_STEPS_PER_ORBIT)
     if status != STATUS_OK:
         raise RuntimeError(f"planar integration failed: {status_message(status)}")
@@ -690,7 +439,7 @@ def symmetric_center(theta_a, omega_guess, body=HY51, *, half_range=0.2, xtol=1e
 
 def _one_orbit_trace(theta_a, w, body, rtol, atol, eps=1e-6):
     """Trace of the Jacobian of the one-orbit map at (theta_a, w), central differences."""
-    p = planar._kernel_params(body)
+    p = planar.kernel_params(body)
     jac = np.empty((2, 2))
     for col, (dt, dw) in enumerate(((eps, 0.0), (0.0, eps))):
         plus = planar.one_orbit(theta_a + dt, w + dw, p, rtol, atol, _MAX_STEPS_PER_ORBIT)
@@ -747,57 +496,6 @@ def scan_start(theta0, omega0, n_orbits, *, body=HY51, half_range=0.5, max_order
             res["theta_ap"] = tr.theta_ap
             res["omega_ap"] = tr.omega_ap
     return res
-
-
-def group_islands(omega, keys, stable, step, *, max_gap=1):
-    """Group the stable starts of one scan line into islands.
-
-    Parameters
-    ----------
-    omega : array_like, shape (n,)
-        Start spins of the scan line (any order), units of n.
-    keys : sequence, shape (n,)
-        What must agree within an island (e.g. (label, commensurability)).
-    stable : array_like of bool, shape (n,)
-    step : float
-        Scan step, n.  Starts farther apart than ``max_gap`` steps (plus 1 %)
-        are never joined, nor are starts separated by an unstable one.
-    max_gap : int
-        >= 1.
-
-    Returns
-    -------
-    list of ndarray
-        Indices into ``omega`` of each island's starts, in increasing omega.
-    """
-    omega = np.asarray(omega, dtype=float)
-    stable = np.asarray(stable, dtype=bool)
-    keys = list(keys)
-    if omega.ndim != 1 or stable.shape != omega.shape or len(keys) != omega.size:
-        raise ValueError("omega, keys and stable must have the same length")
-    step = check_finite("step", step)
-    if not step > 0:
-        raise ValueError(f"step must be > 0 n, got {step!r}")
-    if int(max_gap) < 1:
-        raise ValueError(f"max_gap must be >= 1, got {max_gap!r}")
-    order = np.argsort(omega, kind="stable")
-    groups, cur = [], []
-    limit = step * int(max_gap) * 1.01
-    for i in order:
-        if not stable[i]:
-            if cur:
-                groups.append(np.array(cur))
-                cur = []
-            continue
-        if cur and (omega[i] - omega[cur[-1]] <= limit) and keys[i] == keys[cur[-1]]:
-            cur.append(i)
-        else:
-            if cur:
-                groups.append(np.array(cur))
-            cur = [i]
-    if cur:
-        groups.append(np.array(cur))
-    return groups
 
 
 # ----------------------------------------------------------------------------- tasks
@@ -908,163 +606,4 @@ def center_task(task):
 
 # ----------------------------------------------------------------------------- catalogue
 
-CATALOGUE_COLUMNS = ("island", "line_theta_rad", "kind", "orientation", "label",
-                     "commensurability", "center_omega_n", "center_theta_rad",
-                     "omega_lo_n", "omega_hi_n", "n_starts", "half_width_omega_n",
-                     "half_width_theta_rad", "resolution_omega_n", "omega_level_high_n",
-                     "omega_level_low_n", "trace", "elliptic", "member_labels")
 
-
-def catalogue_islands(scan, step):
-    """Group the stable starts of a scan into islands (rows of the atlas catalogue).
-
-    Parameters
-    ----------
-    scan : list of dict
-        :func:`scan_start` results (any mix of scan lines).
-    step : float
-        The scan step in omega, n.
-
-    Returns
-    -------
-    list of dict
-        One row per island (see ``CATALOGUE_COLUMNS``) and ``members``, the indices
-        of its starts in ``scan``.
-
-    Notes
-    -----
-    An island is a run of adjacent stable starts of one line with the same
-    commensurability (the classifier may name the starts of one resonance
-    differently, e.g. the period-2 islands of a jumping resonance and the regular
-    orbits around them); its kind, orientation and label are the most frequent among
-    its members (ties: the most central member's), all counted in ``member_labels``.
-    Centre: the member of that label whose section keeps closest to its theta cycle
-    (smallest ``theta_dev``); its omega is that member's mean aphelion spin (for
-    jumping: the level nearest its start).  Half-widths: omega, half the extent of
-    the stable starts plus half a step (resolution +- step/2); theta, the largest
-    |theta_ap - cycle| of any member (the outermost invariant curve found: a lower
-    bound).
-    """
-    step = check_finite("step", step)
-    if not step > 0:
-        raise ValueError(f"step must be > 0 n, got {step!r}")
-    lines = sorted({round(r["theta0"], 12) for r in scan})
-    rows = []
-    for lt in lines:
-        idx = [i for i, r in enumerate(scan) if round(r["theta0"], 12) == lt]
-        om = np.array([scan[i]["omega0"] for i in idx])
-        st = np.array([bool(scan[i]["stable"]) for i in idx])
-        keys = [scan[i]["commensurability"] for i in idx]
-        for g in group_islands(om, keys, st, step):
-            members = [idx[j] for j in g]
-            rs = [scan[i] for i in members]
-            devs = [r["theta_dev"] if r["theta_dev"] is not None else math.inf for r in rs]
-            counts = {}
-            for r in rs:
-                counts[r["label"]] = counts.get(r["label"], 0) + 1
-            top = max(counts.values())
-            central = rs[int(np.argmin(devs))]
-            label = central["label"] if counts[central["label"]] == top else \
-                next(lb for lb in counts if counts[lb] == top)
-            pick = [k for k, r in enumerate(rs) if r["label"] == label]
-            c = rs[min(pick, key=lambda k: devs[k])]
-            w_c = c["omega_mean"]
-            hi_lvl = lo_lvl = None
-            if c["kind"] == "jumping" and c["omega_levels"]:
-                hi_lvl, lo_lvl = c["omega_levels"]
-                w_c = hi_lvl if abs(hi_lvl - c["omega0"]) < abs(lo_lvl - c["omega0"]) else lo_lvl
-            th_c = float(c["theta_cycle"][0]) if c["theta_cycle"] else float(lt)
-            w0s = [r["omega0"] for r in rs]
-            finite = [d for d in devs if math.isfinite(d)]
-            rows.append({
-                "island": len(rows), "line_theta_rad": float(lt), "kind": c["kind"],
-                "orientation": c["orientation"], "label": c["label"],
-                "commensurability": c["commensurability"], "center_omega_n": float(w_c),
-                "center_theta_rad": th_c % math.pi,
-                "omega_lo_n": float(min(w0s)), "omega_hi_n": float(max(w0s)),
-                "n_starts": len(rs),
-                "half_width_omega_n": 0.5 * (max(w0s) - min(w0s)) + 0.5 * step,
-                "half_width_theta_rad": float(max(finite)) if finite else None,
-                "resolution_omega_n": 0.5 * step, "omega_level_high_n": hi_lvl,
-                "omega_level_low_n": lo_lvl, "trace": None, "elliptic": None,
-                "member_labels": ";".join(f"{k}:{v}" for k, v in
-                                          sorted(counts.items(), key=lambda kv: -kv[1])),
-                "members": members})
-    return rows
-
-
-def on_symmetry_line(row):
-    """Is a catalogue row a regular or jumping island on its own symmetry line?
-
-    Aligned islands on theta_ap = 0, sidewise ones on theta_ap = pi/2 (mod pi): there the
-    symmetric periodic point (:func:`symmetric_center`) is the island's centre.
-    """
-    lt = row["line_theta_rad"] % math.pi
-    return row["kind"] in ("regular", "jumping") and (
-        (row["orientation"] == "aligned" and min(lt, math.pi - lt) < 1e-9) or
-        (row["orientation"] == "sidewise" and abs(lt - math.pi / 2) < 1e-9))
-
-
-def apply_centre(row, centre, scan, step):
-    """Put a symmetric periodic point into a catalogue row (in place); True if used.
-
-    Used when it has the row's commensurability and lies within a step of the row's
-    stable starts: the row's centre becomes it, with its ``trace`` and ``elliptic``.
-    A row whose centre has period-doubled (trace < -2) and that holds jumping starts
-    is the jumping resonance born there: kind "jumping", centre the (unstable)
-    periodic point, levels the median of its jumping members' levels.
-
-    Parameters
-    ----------
-    row : dict
-        From :func:`catalogue_islands`.
-    centre : dict
-        From :func:`symmetric_center` (or ``{"error": ...}``).
-    scan : list of dict
-        The records the row's ``members`` index.
-    step : float
-        Scan step, n.
-    """
-    if "error" in centre or centre.get("commensurability") != row["commensurability"]:
-        return False
-    if not row["omega_lo_n"] - step <= centre["omega"] <= row["omega_hi_n"] + step:
-        return False
-    row["center_omega_n"] = float(centre["omega"])
-    row["center_theta_rad"] = float(centre["theta_a"]) % math.pi
-    row["trace"] = float(centre["trace"])
-    row["elliptic"] = bool(abs(centre["trace"]) < 2)
-    jumpers = [scan[i] for i in row["members"] if scan[i]["kind"] == "jumping"
-               and scan[i]["omega_levels"]]
-    if centre["trace"] < -2 and jumpers:
-        row["kind"] = "jumping"
-        row["label"] = f"jumping {row['orientation']}"
-        row["omega_level_high_n"] = float(np.median([r["omega_levels"][0] for r in jumpers]))
-        row["omega_level_low_n"] = float(np.median([r["omega_levels"][1] for r in jumpers]))
-    elif row["kind"] == "jumping":
-        row["omega_level_high_n"] = row["omega_level_low_n"] = None
-        row["kind"], row["label"] = "regular", f"regular {row['orientation']}"
-    return True
-
-
-def on_catalogue(theta, omega, rows, *, scale=1.0):
-    """For each aphelion state, is it inside a catalogued island?
-
-    Inside: (wrap(theta - theta_c)/hw_theta)^2 + ((omega - omega_c)/hw_omega)^2 <= scale^2
-    for some row (hw_theta at least 0.02 rad so a point-like island still counts).
-
-    Returns
-    -------
-    ndarray of bool, and ndarray of int (the island index, -1 if none)
-    """
-    theta = np.atleast_1d(np.asarray(theta, dtype=float))
-    omega = np.atleast_1d(np.asarray(omega, dtype=float))
-    if theta.shape != omega.shape:
-        raise ValueError("theta and omega must have the same shape")
-    which = np.full(theta.shape, -1, dtype=int)
-    for r in rows:
-        hw_t = max(r["half_width_theta_rad"] or 0.0, 0.02)
-        hw_w = r["half_width_omega_n"]
-        d = (wrap_pi(theta - r["center_theta_rad"]) / hw_t) ** 2 + \
-            ((omega - r["center_omega_n"]) / hw_w) ** 2
-        which[(d <= scale ** 2) & (which < 0)] = r["island"]
-    return which >= 0, which

@@ -24,11 +24,13 @@ Two kernels with one contract (stops in E, states (theta unwrapped, w)):
 import math
 
 import numpy as np
-from numba import njit
 
-from . import kepler, taylor
-from .body import HY51, Body, check_finite, check_n_orbits
-from .integrate import STATUS_OK, make_dop853, status_message
+from ._validate import check_body, check_choice, check_finite, check_n_orbits, check_tol
+from .body import HY51
+from .core import kepler, taylor
+from .core.dop853 import STATUS_OK, status_message
+from .core.planar import (MAX_PHASE_PER_STEP, MAX_STEPS_PER_ORBIT, integrate_stops,
+                          integrate_stops_dop853, one_orbit, planar_rhs)
 
 __all__ = ["aphelion_section", "orbit_dense", "planar_rhs", "integrate_stops",
            "integrate_stops_dop853", "one_orbit", "kernel_params", "METHODS",
@@ -43,123 +45,6 @@ DEFAULT_RTOL = taylor.DEFAULT_TOL
 #: |omega| <= 2000 n: 8.9e-9 n, 2.8e-8 rad).
 DOP853_RTOL = 1e-12
 DEFAULT_ATOL = 1e-12
-_MAX_STEPS_PER_ORBIT = 2_000_000
-
-
-@njit(cache=True, nogil=True)
-def planar_rhs(E, y, p, dy):
-    """Right-hand side in the eccentric anomaly.
-
-    Parameters
-    ----------
-    E : float
-        Eccentric anomaly, rad.
-    y : ndarray, shape (2,)
-        (theta [rad], w = omega/n).
-    p : ndarray, shape (4,)
-        (e, sigma, sqrt(1 - e^2), largest torque phase per step [rad]).
-    dy : ndarray, shape (2,)
-        Output: (dtheta/dE, dw/dE).
-
-    Notes
-    -----
-    With x = cos E - e and s = sqrt(1-e^2) sin E (so rho cos f = x, rho sin f = s),
-    rho^2 sin 2(theta - f) = sin 2theta (x^2 - s^2) - cos 2theta (2 x s); no atan2 is needed.
-    """
-    e = p[0]
-    cE = math.cos(E)
-    sE = math.sin(E)
-    rho = 1.0 - e * cE
-    x = cE - e
-    s = p[2] * sE
-    th2 = 2.0 * y[0]
-    s2t = math.sin(th2)
-    c2t = math.cos(th2)
-    r2 = rho * rho
-    dy[0] = y[1] * rho
-    dy[1] = -1.5 * p[1] * (s2t * (x * x - s * s) - c2t * (2.0 * x * s)) / (r2 * r2)
-
-
-@njit(cache=True, nogil=True)
-def planar_step_limit(E, y, dy, p):
-    """Largest step (in E) advancing the torque phase 2(theta - f) by at most p[3] rad.
-
-    The phase rate is 2 |dtheta/dE - df/dE| <= 2 |w| rho + 2 df/dE, with
-    df/dE = sqrt(1-e^2)/rho; the cap keeps DOP853's error estimate reliable
-    on the fast far-field oscillation (without it, rare steps with hΩ ≳ 2 pass
-    the test with errors 1e3 times the tolerance).
-    """
-    rho = 1.0 - p[0] * math.cos(E)
-    rate = 2.0 * abs(dy[0]) + 2.0 * p[2] / rho
-    return p[3] / rate
-
-
-_dop853_planar = make_dop853(planar_rhs, planar_step_limit)
-
-
-@njit(cache=True, nogil=True)
-def integrate_stops(theta0, w0, E0, E_stops, p, rtol, atol, max_steps, out):
-    """Integrate the planar equation from (theta0, w0) at E0 and record at each stop.
-
-    The default kernel: ``taylor.taylor_stops`` with tolerance ``rtol`` (``atol`` is
-    not used: the Taylor step criterion is relative to max(1, |w|)).  Arguments and
-    returns as in ``integrate_stops_dop853``.
-    """
-    return taylor.taylor_stops(theta0, w0, E0, E_stops, p, rtol, max_steps, out)
-
-
-@njit(cache=True, nogil=True)
-def integrate_stops_dop853(theta0, w0, E0, E_stops, p, rtol, atol, max_steps, out):
-    """Integrate the planar equation from (theta0, w0) at E0 and record at each stop (DOP853).
-
-    Parameters
-    ----------
-    theta0, w0 : float
-        Initial angle (rad) and spin (units of n).
-    E0 : float
-        Initial eccentric anomaly (rad).
-    E_stops : ndarray, shape (m,)
-        Increasing eccentric anomalies > E0.
-    p : ndarray, shape (4,)
-        (e, sigma, sqrt(1 - e^2), largest torque phase per step [rad]).
-    rtol, atol : float
-        Tolerances.
-    max_steps : int
-        Step budget.
-    out : ndarray, shape (m, 2)
-        (theta unwrapped, w) at the stops.
-
-    Returns
-    -------
-    status, n_done, n_steps : int
-    """
-    y0 = np.empty(2)
-    y0[0] = theta0
-    y0[1] = w0
-    wrap = np.zeros(2)
-    wrap[0] = 2.0 * math.pi
-    status, done, steps, h = _dop853_planar(E0, y0, E_stops, p, rtol, atol, wrap,
-                                    0.0, max_steps, out)
-    return status, done, steps
-
-
-@njit(cache=True, nogil=True)
-def one_orbit(theta0, w0, p, rtol, atol, max_steps):
-    """One orbit aphelion to aphelion with the default (Taylor) kernel.
-
-    Returns (theta(T/2) unwrapped [rad], w(T/2) [n], status) from theta0, w0 at -T/2;
-    ``rtol`` is the Taylor tolerance (``atol`` unused, kept for a uniform signature).
-    """
-    stops = np.empty(1)
-    stops[0] = math.pi
-    out = np.empty((1, 2))
-    status, done, steps = integrate_stops(theta0, w0, -math.pi, stops, p, rtol, atol,
-                                          max_steps, out)
-    return out[0, 0], out[0, 1], status
-
-
-#: Largest phase of the torque, 2(theta - f), advanced in one step (rad).
-MAX_PHASE_PER_STEP = 2.0
 
 
 def kernel_params(body, max_phase=None):
@@ -171,39 +56,23 @@ def kernel_params(body, max_phase=None):
                      MAX_PHASE_PER_STEP if max_phase is None else max_phase])
 
 
-_kernel_params = kernel_params  # the name other modules used first
-
-
 def _check_method(method):
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    return method
+    return check_choice("method", method, METHODS)
 
 
-def _check_tol(rtol, atol, method="taylor"):
+def tolerances(rtol, atol, method="taylor"):
+    """The tolerances of ``method`` (its defaults for None), validated by ``check_tol``."""
     if rtol is None:
         rtol = DEFAULT_RTOL if method == "taylor" else DOP853_RTOL
     if atol is None:
         atol = DEFAULT_ATOL
-    rtol = check_finite("rtol", rtol)
-    atol = check_finite("atol", atol)
-    if not 1e-16 <= rtol <= 1e-3:
-        raise ValueError(f"rtol must be in [1e-16, 1e-3], got {rtol!r}")
-    if not 0.0 <= atol <= 1e-3:
-        raise ValueError(f"atol must be in [0, 1e-3], got {atol!r}")
-    return rtol, atol
-
-
-def _check_body(body):
-    if not isinstance(body, Body):
-        raise ValueError(f"body must be a hy51lib.Body, got {type(body).__name__}")
-    return body
+    return check_tol(rtol, atol)
 
 
 def _run(theta0, omega0, E_stops, body, rtol, atol, method="taylor"):
     p = kernel_params(body)
     out = np.empty((E_stops.size, 2))
-    max_steps = _MAX_STEPS_PER_ORBIT * max(1, int(math.ceil((E_stops[-1] + math.pi) / (2 * math.pi))))
+    max_steps = MAX_STEPS_PER_ORBIT * max(1, int(math.ceil((E_stops[-1] + math.pi) / (2 * math.pi))))
     kernel = integrate_stops if method == "taylor" else integrate_stops_dop853
     status, done, steps = kernel(theta0, omega0, -math.pi, E_stops, p, rtol, atol,
                                  max_steps, out)
@@ -247,9 +116,9 @@ def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=None, atol=None,
     theta0 = check_finite("theta0", theta0)
     omega0 = check_finite("omega0", omega0)
     n_orbits = check_n_orbits(n_orbits)
-    body = _check_body(body)
+    body = check_body(body)
     method = _check_method(method)
-    rtol, atol = _check_tol(rtol, atol, method)
+    rtol, atol = tolerances(rtol, atol, method)
     if n_orbits == 0:
         th, om = np.array([theta0]), np.array([omega0])
         return (th, om, np.empty(0), np.empty(0)) if perihelia else (th, om)
@@ -291,9 +160,9 @@ def orbit_dense(theta0, omega0, t, body=HY51, rtol=None, atol=None, method="tayl
     """
     theta0 = check_finite("theta0", theta0)
     omega0 = check_finite("omega0", omega0)
-    body = _check_body(body)
+    body = check_body(body)
     method = _check_method(method)
-    rtol, atol = _check_tol(rtol, atol, method)
+    rtol, atol = tolerances(rtol, atol, method)
     t = np.asarray(t, dtype=np.float64)
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
         raise ValueError("t must be a non-empty 1-D array of finite times (days)")

@@ -74,12 +74,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 
 from . import planar
-from .body import HY51, Body, check_finite
-from .integrate import INTEGRATOR_VERSION, STATUS_OK, status_message
-from .store import load_npz, save_npz, stable_hash
+from ._validate import check_body, check_finite, check_tol
+from .body import HY51, Body
+from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
+from .run.paths import relative
+from .run.store import load_npz, save_npz, stable_hash
+from .core.spline import HEADER, coefficients, direct_many, eval_many, eval_packed, fill_row
 
 __all__ = ["Band", "GridSpec", "Table", "GRIDS", "load_or_build", "build", "table_path",
            "direct", "fidelity", "map_jacobian_det", "eval_packed", "TABLE_FORMAT_VERSION",
@@ -156,7 +158,7 @@ class GridSpec:
             if a.omega_hi - b.omega_lo < 8 * h - 1e-9:
                 raise ValueError(f"bands {a} and {b} must overlap by >= 8 steps ({8 * h} n)")
         object.__setattr__(self, "bands", bands)
-        rtol, atol = planar._check_tol(self.rtol, self.atol)
+        rtol, atol = check_tol(self.rtol, self.atol)
         object.__setattr__(self, "rtol", rtol)
         object.__setattr__(self, "atol", atol)
 
@@ -223,182 +225,8 @@ GRIDS = {
 
 # ----------------------------------------------------------------------------- kernels
 
-@njit(inline="always", nogil=True)
-def bspline_weights(t):
-    """Uniform cubic B-spline weights at fraction ``t`` in [0, 1) of a cell (they sum to 1).
-
-    Written out (not a loop) because the fast map evaluates 2 x 4 of them per orbit;
-    ``inline="always"`` puts them into the caller's IR, so sharing costs nothing.
-    """
-    t2 = t * t
-    t3 = t2 * t
-    mt = 1.0 - t
-    w0 = mt * mt * mt * (1.0 / 6.0)
-    w3 = t3 * (1.0 / 6.0)
-    w1 = 0.5 * t3 - t2 + (2.0 / 3.0)
-    w2 = 1.0 - w0 - w1 - w3
-    return w0, w1, w2, w3
-
-
-@njit(cache=True, nogil=True)
-def _fill_row(w, n_phi, p, rtol, atol, dw, dphi):
-    """dω and δφ at (w, j π / n_phi), j < n_phi, by direct integration; worst status."""
-    worst = 0
-    for j in range(n_phi):
-        phi = math.pi * j / n_phi
-        th0 = phi - math.pi * w
-        th0 -= math.pi * math.floor(th0 / math.pi)      # same orientation, bounded number
-        th1, w1, st = planar.one_orbit(th0, w, p, rtol, atol, _MAX_STEPS)
-        if st != 0:
-            worst = st
-        dw[j] = w1 - w
-        dphi[j] = th1 - th0 - math.pi * (w + w1)
-    return worst
-
-
-@njit(cache=True, nogil=True)
-def _direct_many(ws, phis, p, rtol, atol, dw, dphi):
-    worst = 0
-    for i in range(ws.size):
-        th0 = phis[i] - math.pi * ws[i]
-        th0 -= math.pi * math.floor(th0 / math.pi)
-        th1, w1, st = planar.one_orbit(th0, ws[i], p, rtol, atol, _MAX_STEPS)
-        if st != 0:
-            worst = st
-        dw[i] = w1 - ws[i]
-        dphi[i] = th1 - th0 - math.pi * (ws[i] + w1)
-    return worst
-
-
-# Packed table layout (one float64 array, so that kernels take a single argument):
-#   tab[0] = number of bands; band b's header starts at h = 1 + HEADER * b:
-#   tab[h + 0..9] = w0, 1/h_w, n_phi/π, n_w, n_phi, offset of its coefficients in tab,
-#                   row length 2 (n_phi + 3), blend start a, blend end b, 1/(b − a)
-#   (a = b = +inf for the last band).  Coefficient (r, q, c) of a band — r: c_{r−1} in
-#   w, q: c_{q−1} in φ with periodic padding, c: 0 = dω, 1 = δφ — is
-#   tab[offset + r·row + 2q + c].
-HEADER = 16
-
-
-@njit(cache=True, nogil=True)
-def eval_packed(tab, w, phi):
-    """(dω, δφ) at ``w`` (inside the table: the caller checks) and φ ∈ [0, π).
-
-    The reference implementation of the interpolant.  ``hy51lib.fastmap`` carries an
-    identical copy of this arithmetic inside its loop kernel (numba passes arrays into
-    inlined helpers with reference counting, which would cost more than the
-    evaluation); ``tests/test_fastmap.py`` checks the two agree bit for bit.
-
-    Between bands k and k + 1 (overlap (a, b)) the two cubic B-splines are mixed with
-    the quintic smoothstep g(x) = x³(10 − 15x + 6x²), x = (w − a)/(b − a), whose
-    first and second derivatives vanish at both ends, so the table is C².
-    """
-    h = 1
-    while w >= tab[h + 8]:
-        h += HEADER
-    d0 = 0.0
-    p0 = 0.0
-    g = 0.0
-    wt = 1.0
-    while True:
-        u = (w - tab[h]) * tab[h + 1]
-        i = int(u)                      # u >= 0 inside the band: truncation = floor
-        nw2 = int(tab[h + 3]) - 2
-        if i > nw2:
-            i = nw2
-        elif i < 0:
-            i = 0
-        t = u - i
-        v = phi * tab[h + 2]
-        j = int(v)
-        nphi = int(tab[h + 4])
-        if j >= nphi:
-            j = nphi - 1
-        s = v - j
-        a0, a1, a2, a3 = bspline_weights(t)
-        b0, b1, b2, b3 = bspline_weights(s)
-        row = int(tab[h + 6])
-        k = int(tab[h + 5]) + i * row + 2 * j
-        c00 = b0 * tab[k] + b1 * tab[k + 2] + b2 * tab[k + 4] + b3 * tab[k + 6]
-        c01 = b0 * tab[k + 1] + b1 * tab[k + 3] + b2 * tab[k + 5] + b3 * tab[k + 7]
-        k += row
-        c10 = b0 * tab[k] + b1 * tab[k + 2] + b2 * tab[k + 4] + b3 * tab[k + 6]
-        c11 = b0 * tab[k + 1] + b1 * tab[k + 3] + b2 * tab[k + 5] + b3 * tab[k + 7]
-        k += row
-        c20 = b0 * tab[k] + b1 * tab[k + 2] + b2 * tab[k + 4] + b3 * tab[k + 6]
-        c21 = b0 * tab[k + 1] + b1 * tab[k + 3] + b2 * tab[k + 5] + b3 * tab[k + 7]
-        k += row
-        c30 = b0 * tab[k] + b1 * tab[k + 2] + b2 * tab[k + 4] + b3 * tab[k + 6]
-        c31 = b0 * tab[k + 1] + b1 * tab[k + 3] + b2 * tab[k + 5] + b3 * tab[k + 7]
-        d0 += wt * (a0 * c00 + a1 * c10 + a2 * c20 + a3 * c30)
-        p0 += wt * (a0 * c01 + a1 * c11 + a2 * c21 + a3 * c31)
-        if g > 0.0 or not w > tab[h + 7]:
-            break
-        # inside the overlap with the next band: mix in its interpolant
-        x = (w - tab[h + 7]) * tab[h + 9]
-        g = x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
-        d0 *= 1.0 - g
-        p0 *= 1.0 - g
-        wt = g
-        h += HEADER
-    return d0, p0
-
-
-@njit(cache=True, nogil=True)
-def _eval_many(tab, wmin, wmax, ws, phis, dw, dphi):
-    for i in range(ws.size):
-        w = ws[i]
-        if not (w >= wmin and w <= wmax) or not math.isfinite(phis[i]):
-            dw[i] = np.nan
-            dphi[i] = np.nan
-            continue
-        ph = phis[i] - math.pi * np.floor(phis[i] * (1.0 / math.pi))
-        if ph >= math.pi or ph < 0.0:
-            ph = 0.0
-        dw[i], dphi[i] = eval_packed(tab, w, ph)
-
 
 # ----------------------------------------------------------------------------- prefilter
-
-def _prefilter_phi(y):
-    """Periodic cubic B-spline coefficients along axis 1 (nodes j π / n)."""
-    n = y.shape[1]
-    k = np.arange(n // 2 + 1)
-    denom = (4.0 + 2.0 * np.cos(2.0 * math.pi * k / n)) / 6.0
-    return np.fft.irfft(np.fft.rfft(y, axis=1) / denom, n=n, axis=1)
-
-
-def _prefilter_omega(y):
-    """Not-a-knot cubic B-spline coefficients c_{-1} … c_{n} along axis 0 (n nodes)."""
-    from scipy.linalg import solve_banded
-    n = y.shape[0]
-    m = n + 2
-    # Banded storage with 4 sub- and 4 super-diagonals: ab[4 + r - c, c] = A[r, c].
-    ab = np.zeros((9, m))
-
-    def put(r, c, v):
-        ab[4 + r - c, c] = v
-
-    for c, v in enumerate((1.0, -4.0, 6.0, -4.0, 1.0)):   # 4th difference = 0 (not-a-knot)
-        put(0, c, v)
-        put(m - 1, m - 5 + c, v)
-    for r in range(1, m - 1):
-        put(r, r - 1, 1.0 / 6.0)
-        put(r, r, 4.0 / 6.0)
-        put(r, r + 1, 1.0 / 6.0)
-    rhs = np.zeros((m,) + y.shape[1:])
-    rhs[1:-1] = y
-    return solve_banded((4, 4), ab, rhs)
-
-
-def _coefficients(dw, dphi):
-    """Kernel coefficient block (n_w + 2, n_phi + 3, 2) of one band."""
-    out = []
-    for y in (dw, dphi):
-        c = _prefilter_omega(_prefilter_phi(np.asarray(y, dtype=np.float64)))
-        c = np.concatenate([c[:, -1:], c, c[:, :2]], axis=1)   # periodic padding
-        out.append(c)
-    return np.ascontiguousarray(np.stack(out, axis=-1))
 
 
 # ----------------------------------------------------------------------------- table
@@ -448,7 +276,7 @@ class Table:
         zones = spec.blend_zones() + [(np.inf, np.inf)]
         blocks, off = [], header.size
         for b, ((a, d), band) in enumerate(zip(self.values, spec.bands)):
-            c = _coefficients(a, d).ravel()
+            c = coefficients(a, d).ravel()
             za, zb = zones[b]
             h = 1 + HEADER * b
             header[h:h + 10] = [band.omega_lo, 1.0 / band.step, band.n_phi / math.pi,
@@ -495,7 +323,7 @@ class Table:
         ps = np.ascontiguousarray(ph.ravel())
         dw = np.empty(ws.size)
         dp = np.empty(ws.size)
-        _eval_many(self.packed, self.omega_min, self.omega_max, ws, ps, dw, dp)
+        eval_many(self.packed, self.omega_min, self.omega_max, ws, ps, dw, dp)
         if shape == ():
             return float(dw[0]), float(dp[0])
         return dw.reshape(shape), dp.reshape(shape)
@@ -568,8 +396,8 @@ def table_path(spec_or_mode="paper", body=HY51, cache_dir=None) -> Path:
     """The cache file of a table (``.cache/<mode>/tables/`` by default)."""
     spec, mode = _resolve(spec_or_mode)
     if cache_dir is None:
-        from .report import paths
-        cache_dir = paths(mode)["cache"] / "tables"
+        from .run.paths import cache_folder
+        cache_dir = cache_folder(mode, "tables")
     return Path(cache_dir) / f"table-{stable_hash(_table_key(spec, body))}.npz"
 
 
@@ -581,12 +409,12 @@ def _resolve(spec_or_mode):
     return GRIDS[spec_or_mode], spec_or_mode
 
 
-def _row_task(task):
+def row_task(task):
     """One table row by direct integration (module level: runs in any executor)."""
     w, n_phi, p, rtol, atol = task
     dw = np.empty(n_phi)
     dp = np.empty(n_phi)
-    st = _fill_row(float(w), int(n_phi), p, rtol, atol, dw, dp)
+    st = fill_row(float(w), int(n_phi), p, rtol, atol, dw, dp)
     if st != STATUS_OK:
         raise RuntimeError(f"table row w={w} n: integration failed ({status_message(st)})")
     return dw, dp
@@ -611,10 +439,10 @@ def build(spec_or_mode="paper", body=HY51, *, n_workers=None, executor=None,
     -------
     Table
     """
-    from .ensemble import default_workers, run_tasks
+    from .run.ensemble import default_workers, run_tasks
     spec, _ = _resolve(spec_or_mode)
-    body = planar._check_body(body)
-    p = planar._kernel_params(body)
+    body = check_body(body)
+    p = planar.kernel_params(body)
     tasks, where = [], []
     for bi, band in enumerate(spec.bands):
         for ri, w in enumerate(band.omegas()):
@@ -625,7 +453,7 @@ def build(spec_or_mode="paper", body=HY51, *, n_workers=None, executor=None,
     workers = int(n_workers) if n_workers else default_workers()
     batch = max(1, len(tasks) // 256)
     t0 = time.perf_counter()
-    res = run_tasks(_row_task, tasks, executor=executor, n_workers=workers,
+    res = run_tasks(row_task, tasks, executor=executor, n_workers=workers,
                     checkpoint_dir=checkpoint_dir,
                     job_key=None if checkpoint_dir is None else _table_key(spec, body),
                     batch_size=batch, desc=f"table {len(tasks)} rows", progress=progress)
@@ -691,10 +519,10 @@ def load_or_build(body=HY51, mode="paper", *, spec=None, cache_dir=None, n_worke
     spec = GRIDS[mode] if spec is None else spec
     if not isinstance(spec, GridSpec):
         raise ValueError("spec must be a GridSpec")
-    body = planar._check_body(body)
+    body = check_body(body)
     if cache_dir is None:
-        from .report import paths
-        cache_dir = paths(mode)["cache"] / "tables"
+        from .run.paths import cache_folder
+        cache_dir = cache_folder(mode, "tables")
     cache_dir = Path(cache_dir)
     path = cache_dir / f"table-{stable_hash(_table_key(spec, body))}.npz"
     if path.exists():
@@ -703,14 +531,14 @@ def load_or_build(body=HY51, mode="paper", *, spec=None, cache_dir=None, n_worke
             if _table_key(t.spec, t.body) != _table_key(spec, body):
                 raise ValueError("stored key differs from the requested one")
             if verbose:
-                print(f"[tables] loaded {path}")
+                print(f"[tables] loaded {relative(path)}")
             return t
         except Exception as exc:  # corrupt, truncated or foreign: rebuild
             warnings.warn(f"table cache {path} unusable ({exc}); rebuilding")
             path.unlink(missing_ok=True)
     ck = cache_dir / f"partial-{path.stem}"
     if verbose:
-        print(f"[tables] building {spec.n_points} orbits -> {path}")
+        print(f"[tables] building {spec.n_points} orbits -> {relative(path)}")
     t = build(spec, body, n_workers=n_workers, executor=executor, checkpoint_dir=ck,
               progress=progress)
     _write(t, path)
@@ -729,10 +557,10 @@ def direct(omega, phi, body=HY51, rtol=1e-12, atol=1e-12, n_workers=None):
     (dw, dphi) : ndarray
     """
     from concurrent.futures import ThreadPoolExecutor
-    from .ensemble import default_workers
+    from .run.ensemble import default_workers
     w = np.ascontiguousarray(np.asarray(omega, dtype=np.float64).ravel())
     ph = np.ascontiguousarray(np.broadcast_to(np.asarray(phi, dtype=np.float64), w.shape).ravel())
-    p = planar._kernel_params(planar._check_body(body))
+    p = planar.kernel_params(check_body(body))
     dw = np.empty(w.size)
     dp = np.empty(w.size)
     workers = int(n_workers) if n_workers else default_workers()
@@ -740,7 +568,7 @@ def direct(omega, phi, body=HY51, rtol=1e-12, atol=1e-12, n_workers=None):
 
     def run(c):
         a, b = np.empty(c.size), np.empty(c.size)
-        st = _direct_many(w[c], ph[c], p, rtol, atol, a, b)
+        st = direct_many(w[c], ph[c], p, rtol, atol, a, b)
         if st != STATUS_OK:
             raise RuntimeError(f"direct integration failed ({status_message(st)})")
         dw[c], dp[c] = a, b

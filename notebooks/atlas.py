@@ -67,11 +67,13 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hy51lib import HY51, ensemble, islands, report, store
-from hy51lib.integrate import INTEGRATOR_VERSION
+from hy51lib import HY51, catalogue, islands
+from hy51lib.run import ensemble, store
+from hy51lib.run import outputs, paths
+from hy51lib.core.dop853 import INTEGRATOR_VERSION
 
 SECTION = "atlas"
-P = report.paths(mode)
+P = paths.folders(mode)
 t_start = time.perf_counter()
 workers = n_workers or ensemble.default_workers()
 n_w = int(round((omega_max - omega_min) / scan_step)) + 1
@@ -146,14 +148,14 @@ for i in range(scan["stable"].size):
         theta_dev=none_if_nan(float(scan["theta_dev"][i])), omega_levels=lvl,
         theta_cycle=(None if math.isnan(scan["theta_cycle0"][i])
                      else (float(scan["theta_cycle0"][i]),))))
-rows = islands.catalogue_islands(records, scan_step)
+rows = catalogue.catalogue_islands(records, scan_step)
 print(f"{len(rows)} islands")
 
 # %% [markdown]
 # ## Centres of the regular islands on their symmetry lines (cached)
 
 # %%
-ref_idx = [j for j, r in enumerate(rows) if refine_centres and islands.on_symmetry_line(r)]
+ref_idx = [j for j, r in enumerate(rows) if refine_centres and catalogue.on_symmetry_line(r)]
 ref_key = dict(section=SECTION + "-centres", scan=scan_key,
                guesses=[[rows[j]["line_theta_rad"], rows[j]["center_omega_n"]] for j in ref_idx])
 
@@ -181,7 +183,7 @@ for m, j in enumerate(ref_idx):
          dict(omega=float(cent["omega"][m]), trace=float(cent["trace"][m]),
               commensurability=str(cent["comm"][m]), theta_a=rows[j]["line_theta_rad"]))
     # Kept only if it is this island's (same p:q, within its extent).
-    if not islands.apply_centre(rows[j], c, records, scan_step):
+    if not catalogue.apply_centre(rows[j], c, records, scan_step):
         n_moved += 1
 print(f"refined {len(ref_idx) - n_moved} centres ({n_moved} kept from the scan)")
 
@@ -190,12 +192,12 @@ print(f"refined {len(ref_idx) - n_moved} centres ({n_moved} kept from the scan)"
 
 # %%
 buf = io.StringIO()
-wr = csv.DictWriter(buf, fieldnames=list(islands.CATALOGUE_COLUMNS), extrasaction="ignore",
+wr = csv.DictWriter(buf, fieldnames=list(catalogue.CATALOGUE_COLUMNS), extrasaction="ignore",
                     lineterminator="\n")
 wr.writeheader()
 for r in rows:
     wr.writerow({k: ("" if r[k] is None else (f"{r[k]:.10g}" if isinstance(r[k], float) else r[k]))
-                 for k in islands.CATALOGUE_COLUMNS})
+                 for k in catalogue.CATALOGUE_COLUMNS})
 csv_path = P["results"] / "atlas.csv"
 store.atomic_write_text(csv_path, buf.getvalue())
 print(csv_path)
@@ -232,7 +234,7 @@ def capture_end_states(doc):
     return None
 
 
-cap_doc = report.load_results("captures", "paper")
+cap_doc = outputs.load_results("captures", "paper")
 ends = capture_end_states(cap_doc)
 cap_fraction = cap_fraction_in_range = None
 cap_note = ("results/paper/captures.json does not exist yet" if cap_doc is None else
@@ -241,7 +243,7 @@ cap_note = ("results/paper/captures.json does not exist yet" if cap_doc is None 
 if ends is not None:
     th_e, om_e = ends
     in_range = (om_e >= omega_min) & (om_e <= omega_max)
-    on, which = islands.on_catalogue(th_e, om_e, rows)
+    on, which = catalogue.on_catalogue(th_e, om_e, rows)
     cap_fraction = float(on.sum() / max(1, on.size))
     cap_fraction_in_range = float(on.sum() / max(1, in_range.sum()))
     cap_note = (f"{int(on.sum())} of {int(in_range.sum())} end states in "
@@ -326,7 +328,7 @@ for ax, (lo, hi) in zip(axs[1], zooms):
     theta_omega_axes(ax, lo, hi)
     ax.set_title(f"sections of the stable starts, {lo:g}–{hi:g} n", fontsize=10)
 fig.tight_layout()
-report.savefig(fig, SECTION, "islands", mode)
+outputs.savefig(fig, SECTION, "islands", mode)
 
 # %% [markdown]
 # ## Statistics
@@ -374,7 +376,7 @@ stats = {
     "captures_on_catalogue_fraction": cap_fraction,
     "captures_on_catalogue_fraction_in_range": cap_fraction_in_range,
     "captures_note": cap_note,
-    "catalogue_csv": str(csv_path.relative_to(report.project_root())),
+    "catalogue_csv": str(csv_path.relative_to(paths.project_root())),
     "orbits_integrated": orbits,
     "compute_wall_seconds": float(scan["wall_seconds"]) + float(cent["wall_seconds"]),
     "compute_cpu_seconds": cpu,
@@ -385,7 +387,7 @@ stats = {
 
 # %%
 stats["wall_seconds"] = time.perf_counter() - t_start
-report.save_results(SECTION, mode, stats,
+outputs.save_results(SECTION, mode, stats,
                     parameters=dict(omega_min=omega_min, omega_max=omega_max, scan_step=scan_step,
                                     thetas=list(thetas), n_orbits=n_orbits, half_range=half_range,
                                     psi_max=psi_max, max_order=max_order,

@@ -99,11 +99,13 @@ import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hy51lib import HY51, classify, ensemble, fastmap, planar, report, store, tables
-from hy51lib.integrate import INTEGRATOR_VERSION
+from hy51lib import HY51, classify, fastmap, planar, tables
+from hy51lib.run import ensemble, store
+from hy51lib.run import outputs, paths
+from hy51lib.core.dop853 import INTEGRATOR_VERSION
 
 SECTION = "captures"
-P = report.paths(mode)
+P = paths.folders(mode)
 t_start = time.perf_counter()
 workers = n_workers or ensemble.default_workers()
 body = HY51.replace(sigma=sigma)
@@ -151,7 +153,7 @@ axes[1].set_xlabel(r"$\varphi$ (rad)")
 axes[1].set_ylabel(r"$d\omega$ / max$|d\omega|$")
 axes[1].legend(fontsize=7)
 fig.tight_layout()
-report.savefig(fig, SECTION, "impulse", mode)
+outputs.savefig(fig, SECTION, "impulse", mode)
 
 # %% [markdown]
 # ### Fidelity: the interpolated dω against fresh direct integrations
@@ -179,7 +181,7 @@ ax.set_ylabel(r"|table − direct| in $d\omega$ (n)")
 ax.set_title(f"RMS {fid_stats['rms_n']:.2g} n overall ({fid_stats['relative_rms']:.1e} of RMS dω), "
              f"{fid_stats['rms_high_n']:.2g} n above 800 n", fontsize=9)
 fig.tight_layout()
-report.savefig(fig, SECTION, "fidelity", mode)
+outputs.savefig(fig, SECTION, "fidelity", mode)
 
 # %% [markdown]
 # ## 2. The ensemble
@@ -486,7 +488,7 @@ ax.set_ylabel("fraction not captured")
 ax.set_ylim(0, 1.02)
 ax.legend()
 fig.tight_layout()
-report.savefig(fig, SECTION, "survival", mode)
+outputs.savefig(fig, SECTION, "survival", mode)
 
 # %% [markdown]
 # ## Fig. 1: one walk, chaotic then captured
@@ -528,7 +530,7 @@ axes[1].set_xlabel("orbit")
 axes[1].set_ylabel(r"$\omega_{ap}$ / n")
 axes[1].set_title("around the capture (every orbit)", fontsize=9)
 fig.tight_layout()
-report.savefig(fig, SECTION, "fig1", mode)
+outputs.savefig(fig, SECTION, "fig1", mode)
 stats["example_trial"] = ex
 stats["example_capture_orbits"] = ex_onset if captured[ex] else None
 
@@ -551,7 +553,7 @@ ax.set_xlabel(r"end state $\langle\omega_{ap}\rangle$ / n")
 ax.set_ylabel("trials")
 ax.set_title(f"{reg_states.size} regular resonances of {n_trials} trials", fontsize=9)
 fig.tight_layout()
-report.savefig(fig, SECTION, "fig2", mode)
+outputs.savefig(fig, SECTION, "fig2", mode)
 
 # %% [markdown]
 # ## 5. Convergence: grid size against error and capture statistics
@@ -636,7 +638,7 @@ axes[1].set_xlabel("area-preservation error of the map at high spin (RMS det J �
 axes[1].set_ylabel(f"fraction of {nc} trials by {convergence_max_orbits:.0e} orbits")
 axes[1].legend(fontsize=7)
 fig.tight_layout()
-report.savefig(fig, SECTION, "convergence", mode)
+outputs.savefig(fig, SECTION, "convergence", mode)
 stats["convergence"] = conv_rows
 stats["convergence_max_orbits"] = float(convergence_max_orbits)
 fc = np.array([r["fraction_captured"] for r in conv_rows])
@@ -688,6 +690,6 @@ params = dict(n_trials=n_trials, max_orbits=max_orbits, sigma=sigma, master_seed
               quiet_orbits=quiet_orbits, keep=keep, confirm_orbits=confirm_orbits,
               low_end_max_n=low_end_max_n, fidelity_points=fidelity_points,
               table_grid=table.spec.key(), integrator=INTEGRATOR_VERSION)
-out = report.save_results(SECTION, mode, stats, params)
+out = outputs.save_results(SECTION, mode, stats, params)
 print(out)
 {k: v for k, v in stats.items() if k != "convergence"}

@@ -63,11 +63,13 @@ import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hy51lib import HY51, ensemble, islands, report, store
-from hy51lib.integrate import INTEGRATOR_VERSION
+from hy51lib import HY51, catalogue, islands
+from hy51lib.run import ensemble, store
+from hy51lib.run import outputs, paths
+from hy51lib.core.dop853 import INTEGRATOR_VERSION
 
 SECTION = "chain"
-P = report.paths(mode)
+P = paths.folders(mode)
 t_start = time.perf_counter()
 workers = n_workers or ensemble.default_workers()
 base_key = dict(body=HY51, integrator=INTEGRATOR_VERSION, islands=islands.ISLANDS_VERSION)
@@ -100,7 +102,7 @@ def compute_scan():
 
 scan = store.memo(P["cache"], SECTION + "-scan", scan_key, compute_scan)
 keys = list(zip(scan["label"], scan["comm"]))
-groups = islands.group_islands(scan["omega0"], keys, scan["stable"], scan_step)
+groups = catalogue.group_islands(scan["omega0"], keys, scan["stable"], scan_step)
 found = []
 for g in groups:
     found.append(dict(label=str(scan["label"][g[0]]), commensurability=str(scan["comm"][g[0]]),
@@ -267,7 +269,7 @@ ax.set_xticklabels(["π/4", "3π/8", "π/2", "5π/8", "3π/4"])
 ax.set_xlabel(r"$\theta_{\rm ap}$ mod $\pi$")
 ax.set_ylabel(r"$\omega_{\rm ap}/n$")
 ax.set_title("three adjacent sidewise half-integer resonances", fontsize=10)
-report.savefig(fig, SECTION, "fig4", mode)
+outputs.savefig(fig, SECTION, "fig4", mode)
 
 # %% [markdown]
 # ## Statistics
@@ -315,7 +317,7 @@ stats
 
 # %%
 stats["wall_seconds"] = time.perf_counter() - t_start
-report.save_results(SECTION, mode, stats,
+outputs.save_results(SECTION, mode, stats,
                     parameters=dict(theta_line=theta_line, scan_lo=scan_lo, scan_hi=scan_hi,
                                     scan_step=scan_step, scan_orbits=scan_orbits, target=target,
                                     n_orbits=n_orbits, n_per_island=n_per_island, seed=seed,

@@ -48,7 +48,7 @@
 #    pure planar state y = (0, 0, π), Ω = (0, 0, 964 n) are scaled by a factor, in
 #    four families (the paper's deviations all together, the transverse rates alone,
 #    the tilts alone, an offset of Ω3), on a grid and then by bisection, in parallel
-#    through `hy51lib.ensemble.run_tasks`.
+#    through `hy51lib.run.ensemble.run_tasks`.
 
 # %% tags=["parameters"]
 mode = "paper"
@@ -76,11 +76,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
-from hy51lib import HY51_3D, ensemble, euler3d, planar, report, store
-from hy51lib.integrate import INTEGRATOR_VERSION
+from hy51lib import HY51_3D, euler3d, planar
+from hy51lib.run import ensemble, store
+from hy51lib.run import outputs, paths
+from hy51lib.core.dop853 import INTEGRATOR_VERSION
 
 SECTION = "euler3d"
-P = report.paths(mode)
+P = paths.folders(mode)
 BODY = HY51_3D
 A, B, C = BODY.moments
 workers = int(n_workers) or ensemble.default_workers()
@@ -220,7 +222,7 @@ axs[1].set_ylabel(r"pitch $y_2$ at aphelion (rad)")
 fig.suptitle(f"2006 HY51, 964:1 in 3D: Ω3 ± {lib['omega3_half_p2p_n']:.4f} n, "
              f"pitch ± {lib['pitch_half_p2p_rad']:.4f} rad", fontsize=10)
 fig.tight_layout()
-report.savefig(fig, SECTION, "fig8", mode)
+outputs.savefig(fig, SECTION, "fig8", mode)
 
 # %% [markdown]
 # The other angles (not in the paper): roll y1, obliquity, the resonant phase and the
@@ -243,7 +245,7 @@ axs[1, 1].set_ylabel("body rate / n")
 for a in axs[1]:
     a.set_xlabel("orbit number")
 fig.tight_layout()
-report.savefig(fig, SECTION, "angles", mode)
+outputs.savefig(fig, SECTION, "angles", mode)
 
 # %% [markdown]
 # ## 2. Escape experiment
@@ -498,7 +500,7 @@ axs[1].set_ylabel(r"$\Omega_3 / n$ at aphelion")
 axs[1].ticklabel_format(axis="y", useOffset=False)
 axs[1].legend(fontsize=8)
 fig.tight_layout()
-report.savefig(fig, SECTION, "escape", mode)
+outputs.savefig(fig, SECTION, "escape", mode)
 
 # %% [markdown]
 # ### Does the deviation grow exponentially before the escape?
@@ -548,7 +550,7 @@ ax.text(2, leave_phase_rad * 1.05, "left 964:1", fontsize=7, color="0.4")
 ax.set_xlabel("orbit number")
 ax.set_ylabel(f"max |y3 mod π| per {WIN} orbits (rad)")
 ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-report.savefig(fig, SECTION, "growth", mode)
+outputs.savefig(fig, SECTION, "growth", mode)
 growth
 
 # %%
@@ -640,7 +642,7 @@ stats = {
 }
 stats["compute_seconds"] = (float(fig8["seconds"]) + float(scan["seconds"]) + float(bis["seconds"]))
 stats["wall_seconds"] = time.perf_counter() - t_start  # this execution (cached parts load)
-report.save_results(SECTION, mode, stats,
+outputs.save_results(SECTION, mode, stats,
                     parameters=dict(angles0=list(angles0), omega0=list(omega0), n_orbits=n_orbits,
                                     rtol=rtol, atol=atol, escape_orbits_max=escape_orbits_max,
                                     escape_grid_points=escape_grid_points,

@@ -70,11 +70,13 @@ import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hy51lib import HY51, ensemble, islands, report, store
-from hy51lib.integrate import INTEGRATOR_VERSION
+from hy51lib import HY51, islands
+from hy51lib.run import ensemble, store
+from hy51lib.run import outputs, paths
+from hy51lib.core.dop853 import INTEGRATOR_VERSION
 
 SECTION = "island964"
-P = report.paths(mode)
+P = paths.folders(mode)
 t_start = time.perf_counter()
 workers = n_workers or ensemble.default_workers()
 
@@ -193,7 +195,7 @@ ax.set_xlabel(r"$\theta_{\rm ap}$ mod $\pi$ (rad)")
 ax.set_ylabel(r"$\omega_{\rm ap}/n$")
 ax.set_title(f"964:1 island: {int(data['in_island'][:-1].sum())} of {n_st - 1} starts stay "
              f"{n_orbits} orbits", fontsize=10)
-report.savefig(fig, SECTION, "fig3", mode)
+outputs.savefig(fig, SECTION, "fig3", mode)
 
 # %% [markdown]
 # ## Statistics
@@ -241,7 +243,7 @@ stats
 
 # %%
 stats["wall_seconds"] = time.perf_counter() - t_start
-report.save_results(SECTION, mode, stats,
+outputs.save_results(SECTION, mode, stats,
                     parameters=dict(n_trials=n_trials, n_orbits=n_orbits, seed=seed,
                                     theta_spread=theta_spread, omega_spread=omega_spread,
                                     omega_guess=omega_guess, omega_band=omega_band,

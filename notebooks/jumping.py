@@ -40,10 +40,12 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hy51lib import HY51, classify, direct, planar, report, store
+from hy51lib import HY51, classify, direct, planar
+from hy51lib.run import outputs, paths
+from hy51lib.run import store
 
 SECTION = "jumping"
-P = report.paths(mode)
+P = paths.folders(mode)
 t_start = time.perf_counter()
 
 # %% [markdown]
@@ -102,7 +104,7 @@ ax.set_xlim(-0.5, min(40, om.size - 1) + 0.5)
 ax.set_xlabel("orbit number")
 ax.set_ylabel(r"$\omega_{\rm ap} / n$")
 ax.set_title(f"jumping resonance: {lo:.5f} n ↔ {hi:.5f} n, θ_ap ≈ {mean_dir:.4f} rad")
-report.savefig(fig, SECTION, "fig7", mode)
+outputs.savefig(fig, SECTION, "fig7", mode)
 
 # %% [markdown]
 # The aphelion orientation (not shown in the paper): a narrow, irregular scatter
@@ -113,11 +115,11 @@ fig, ax = plt.subplots(figsize=(7, 2.8))
 ax.plot(k, th_ap - math.pi / 2, ".", color="tab:blue")
 ax.set_xlabel("orbit number")
 ax.set_ylabel(r"$\theta_{\rm ap}$ mod $\pi$ − π/2 (rad)")
-report.savefig(fig, SECTION, "theta", mode)
+outputs.savefig(fig, SECTION, "theta", mode)
 
 # %%
 stats["wall_seconds"] = time.perf_counter() - t_start
-report.save_results(SECTION, mode, stats,
+outputs.save_results(SECTION, mode, stats,
                     parameters=dict(theta0=theta0, omega0=omega0, n_orbits=n_orbits, rtol=rtol,
                                     atol=atol))
 print(f"levels {hi:.5f} n and {lo:.5f} n (offsets {stats['offset_from_commensurability_n']:+.5f}, "

@@ -40,7 +40,7 @@
 #   100 to below 20 at e = 0.9684;
 # * the boundary σ_crit(e) for every eccentricity of the grid (bisection-refined).
 #
-# The grid runs in parallel through `hy51lib.ensemble.run_tasks` (a thread pool by
+# The grid runs in parallel through `hy51lib.run.ensemble.run_tasks` (a thread pool by
 # default, the kernels are `nogil`; pass any `concurrent.futures` executor, e.g.
 # Dask's, as `executor=`), with checkpoints, so a killed run resumes.
 
@@ -76,11 +76,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LogNorm
 
-from hy51lib import HY51, ensemble, gali, planar, report, store
-from hy51lib.peers import best_of_interleaved
+from hy51lib import HY51, gali, planar
+from hy51lib.run import ensemble, store
+from hy51lib.run import outputs, paths
+from hy51lib.testing.peers import best_of_interleaved
 
 SECTION = "sigma_e"
-P = report.paths(mode)
+P = paths.folders(mode)
 t_start = time.perf_counter()
 workers = n_workers or ensemble.default_workers()
 phi = gali.orientation_from_seed(seed)
@@ -158,7 +160,7 @@ def scan_and_bisect(param, fixed, values, tol, checks=True):
     if checks:
         jobs += [dict(br, rtol=check_rtol, atol=check_rtol),
                  dict(br, phi=gali.orientation_from_seed(check_seed))]
-    b = ensemble.run_tasks(gali.bisect_boundary, jobs, n_workers=workers, batch_size=1,
+    b = ensemble.run_tasks(gali.bisect_task, jobs, n_workers=workers, batch_size=1,
                            progress=False)
     out["crit"] = np.array([b[0]["lo"], b[0]["hi"]])
     if checks:
@@ -167,7 +169,7 @@ def scan_and_bisect(param, fixed, values, tol, checks=True):
     if j is not None:
         lo = max(float(out["crit"][1]), float(values[j - 1]))
         if lo < values[j]:
-            w = gali.bisect_boundary(dict(br, lo=lo, hi=float(values[j]), level=width_level))
+            w = gali.bisect_task(dict(br, lo=lo, hi=float(values[j]), level=width_level))
             out["low"] = np.array([w["lo"], w["hi"]])
         else:
             out["low"] = np.array([lo, lo])
@@ -234,7 +236,7 @@ def compute_boundary():
     t0 = time.perf_counter()
     js, ws, ks = boundary_jobs("sigma")
     je, we, ke = boundary_jobs("e")
-    res = ensemble.run_tasks(gali.bisect_boundary, js + je, n_workers=workers, batch_size=1,
+    res = ensemble.run_tasks(gali.bisect_task, js + je, n_workers=workers, batch_size=1,
                              checkpoint_dir=P["cache"] / "ck", job_key=bnd_key,
                              desc="boundary rows and columns") if js + je else []
     bs = np.full((n_e, 2), np.nan)
@@ -262,7 +264,7 @@ boundary_e_kind = [kind_names[int(k)] for k in bnd["e_kind"]]
 # (`planar.integrate_stops_dop853`; its step-size control is set to see only the
 # reference trajectory, `hy51lib/gali.py`), so that ratio is the cost of six
 # components against two per step.  `planar.integrate_stops`, the library's default
-# plain kernel, is now the adaptive Taylor series (`hy51lib.taylor`), faster still.
+# plain kernel, is now the adaptive Taylor series (`hy51lib.core.taylor`), faster still.
 
 # %%
 p_hy = gali.kernel_params(HY51)
@@ -383,7 +385,7 @@ ax.set_xlabel("eccentricity e")
 ax.set_ylabel(r"$\sigma = (B-A)/C$")
 ax.set_title(r"$\theta(0)=\pi$, $\omega(0)=964\,n$ at aphelion")
 ax.legend(loc="upper right", fontsize=8, framealpha=0.8)
-report.savefig(fig, SECTION, "map", mode)
+outputs.savefig(fig, SECTION, "map", mode)
 
 # %% [markdown]
 # ## The transition through HY51, and what GALI(2) does on either side
@@ -448,7 +450,7 @@ a2.set_ylabel("GALI(2) at aphelion")
 a2.set_title(f"e = {HY51.e}")
 a2.legend(fontsize=7)
 fig.tight_layout()
-report.savefig(fig, SECTION, "transition", mode)
+outputs.savefig(fig, SECTION, "transition", mode)
 
 # %% [markdown]
 # ## Save
@@ -461,7 +463,7 @@ params = dict(n_sigma=n_sigma, n_e=n_e, sigma_range=sigma_range, e_range=e_range
               check_seed=check_seed, n_scan=n_scan, bisect_tol=bisect_tol,
               bisect_tol_e=bisect_tol_e,
               boundary_steps=boundary_steps, width_level=width_level, workers=workers)
-print(report.save_results(SECTION, mode, stats, params))
+print(outputs.save_results(SECTION, mode, stats, params))
 print(f"σ_crit at e = 0.9684: {sigma_crit:.4f} (checks {checks[0]:.4f} at rtol "
       f"{check_rtol:g}, {checks[1]:.4f} with seed {check_seed}); HY51 stable: "
       f"{stats['hy51_stable']}; transition width {stats['transition_width_sigma']:.4f}")

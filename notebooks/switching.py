@@ -41,11 +41,13 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hy51lib import HY51, classify, direct, planar, report, store
-from hy51lib.integrate import INTEGRATOR_VERSION
+from hy51lib import HY51, classify, direct, planar
+from hy51lib.run import outputs, paths
+from hy51lib.run import store
+from hy51lib.core.dop853 import INTEGRATOR_VERSION
 
 SECTION = "switching"
-P = report.paths(mode)
+P = paths.folders(mode)
 t_start = time.perf_counter()
 
 # %% [markdown]
@@ -107,7 +109,7 @@ ax.set_ylabel(r"$\theta$ mod $\pi$")
 ax.set_title(f"{verdict.commensurability} {verdict.kind} resonance, "
              f"ω_ap = {stats['omega_mean_n']:.4f} n")
 ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
-report.savefig(fig, SECTION, "fig6", mode)
+outputs.savefig(fig, SECTION, "fig6", mode)
 
 # %% [markdown]
 # ## The spin inside one orbit: the perihelion burst
@@ -131,12 +133,12 @@ ax.plot(burst["t"][sel], burst["omega"][sel], color="k", lw=1)
 ax.set_xlabel("time from perihelion (days)")
 ax.set_ylabel(r"$\omega / n$")
 ax.set_title("perihelion passage of the switching resonance")
-report.savefig(fig, SECTION, "burst", mode)
+outputs.savefig(fig, SECTION, "burst", mode)
 stats["burst_omega_range_n"] = [float(burst["omega"].min()), float(burst["omega"].max())]
 
 # %%
 stats["wall_seconds"] = time.perf_counter() - t_start
-report.save_results(SECTION, mode, stats,
+outputs.save_results(SECTION, mode, stats,
                     parameters=dict(theta0=theta0, omega0=omega0, n_orbits=n_orbits, rtol=rtol,
                                     atol=atol))
 print(f"θ_ap cycles through {np.round(stats['theta_aphelion'], 4)} rad "

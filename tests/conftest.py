@@ -8,7 +8,7 @@ def heyoka_planar():
     """heyoka.py Taylor integrator of the planar equation in E (the independent reference)."""
     pytest.importorskip("heyoka")
 
-    from hy51lib import peers
+    from hy51lib.testing import peers
     ta = peers.heyoka_planar(0.9684, 0.2, tol=1e-15)
 
     def run(theta0, w0, n_orbits=1):

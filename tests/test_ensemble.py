@@ -1,4 +1,4 @@
-"""hy51lib.ensemble: seeds, executors (threads, Dask), checkpoints — and the fast-map
+"""hy51lib.run.ensemble: seeds, executors (threads, Dask), checkpoints — and the fast-map
 ensembles that run on it."""
 import math
 import os
@@ -11,7 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from hy51lib import ensemble, fastmap
+from hy51lib import fastmap
+from hy51lib.run import ensemble
 from hy51lib.fastmap import CaptureDetector
 
 TABLE_CODE = """

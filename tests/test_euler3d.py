@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from hy51lib import HY51, HY51_3D, Body, euler3d, planar
-from hy51lib.euler3d import (_dop853_3d, angle_rates, angles_to_quaternion, aphelion_section_3d,
+from hy51lib.core.euler3d import dop853_3d
+from hy51lib.euler3d import (angle_rates, angles_to_quaternion, aphelion_section_3d,
                              angular_momentum, kernel_params, kinetic_energy, obliquity,
                              quaternion_section, quaternion_to_angles, rotation_matrix)
 
@@ -42,7 +43,7 @@ def test_angle_rates_against_finite_differences():
     q = angles_to_quaternion(y)
     h = 1e-6
     qw = np.concatenate(([0.0], w))
-    dq = 0.5 * euler3d._qmul(q, qw)
+    dq = 0.5 * euler3d.quaternion_product(q, qw)
     yp = quaternion_to_angles(q + h * dq)
     ym = quaternion_to_angles(q - h * dq)
     assert np.allclose((yp - ym) / (2 * h), angle_rates(y, w), atol=1e-8)
@@ -92,7 +93,7 @@ def test_free_rigid_body_conservation():
     # And the unrenormalised kernel keeps |q| = 1 by itself to near the tolerance.
     y = np.concatenate((q[0], w0, [0.0]))
     out = np.empty((1, 8))
-    status, done, _, _ = _dop853_3d(-math.pi, y, np.array([math.pi]), kernel_params(body, False),
+    status, done, _, _ = dop853_3d(-math.pi, y, np.array([math.pi]), kernel_params(body, False),
                                     1e-13, 1e-13, np.zeros(8), 0.0, 10**7, out)
     assert status == 0 and abs(np.linalg.norm(out[0, :4]) - 1) < 1e-11
 
@@ -120,7 +121,7 @@ def _heyoka_time_domain(body, angles0, omega0, n_orbits, tol=1e-15):
     Ry = np.array([[math.cos(y2), 0, math.sin(y2)], [0, 1, 0], [-math.sin(y2), 0, math.cos(y2)]])
     Rz = np.array([[math.cos(y3), -math.sin(y3), 0], [math.sin(y3), math.cos(y3), 0], [0, 0, 1]])
     R0 = Rx @ Ry @ Rz
-    from hy51lib import peers
+    from hy51lib.testing import peers
     ta = peers.heyoka_euler3d(body, tol)
     ta.state[:] = list(R0.ravel()) + list(omega0)
     grid = -math.pi + 2 * math.pi * np.arange(n_orbits + 1)

@@ -188,7 +188,7 @@ def table964(tmp_path_factory):
 
 def test_map_step_against_direct_integration(table964):
     rng = np.random.default_rng(7)
-    p = planar._kernel_params(HY51)
+    p = planar.kernel_params(HY51)
     for _ in range(20):
         th, w = rng.uniform(0, math.pi), rng.uniform(959, 969)
         thv, omv, _ = fastmap.iterate(table964, th, w, 1)

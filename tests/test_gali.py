@@ -171,7 +171,7 @@ def test_count_task_and_bisection():
                 phi=0.0)
     assert gali.count_task(dict(base, sigma=0.2))[0] == 100       # HY51: stable
     assert gali.count_task(dict(base, sigma=0.3))[0] < 100        # well past the boundary
-    b = gali.bisect_boundary(dict(base, lo=0.2, hi=0.3, count_lo=100, n_steps=2))
+    b = gali.bisect_task(dict(base, lo=0.2, hi=0.3, count_lo=100, n_steps=2))
     assert b["n_eval"] == 2 and 0.2 <= b["lo"] < b["hi"] <= 0.3
     assert b["hi"] - b["lo"] == pytest.approx(0.025)
     assert b["count_lo"] >= 100 and (b["count_hi"] is None or b["count_hi"] < 100)
@@ -237,8 +237,8 @@ def test_bad_input_other_entry_points():
     with pytest.raises(ValueError, match="n_iter"):
         gali.standard_map_gali2(0.0, 0.0, 1.0, 0)
     with pytest.raises(ValueError, match="param"):
-        gali.bisect_boundary(dict(param="period", lo=0.1, hi=0.2, e=0.9))
+        gali.bisect_task(dict(param="period", lo=0.1, hi=0.2, e=0.9))
     with pytest.raises(ValueError, match="lo, hi"):
-        gali.bisect_boundary(dict(lo=0.3, hi=0.2, e=0.9))
+        gali.bisect_task(dict(lo=0.3, hi=0.2, e=0.9))
     with pytest.raises(ValueError, match="phi"):
         gali.gali2_count(math.pi, 964.0, phi=float("inf"))

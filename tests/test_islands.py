@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from hy51lib import HY51, islands, planar
+from hy51lib import HY51, catalogue, islands, planar
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def test_symmetric_center_is_a_periodic_point(centre964):
     assert c["elliptic"] and -2 < c["trace"] < -1.9        # close to period doubling
     assert abs(c["omega"] - 964.0) < 1e-3
     assert min(c["theta_peri"], math.pi - c["theta_peri"]) < 1e-6   # aligned at perihelion
-    th, w, status = planar.one_orbit(0.0, c["omega"], planar._kernel_params(HY51), 1e-12, 1e-12,
+    th, w, status = planar.one_orbit(0.0, c["omega"], planar.kernel_params(HY51), 1e-12, 1e-12,
                                      2_000_000)
     assert status == 0
     assert abs(th - 2 * math.pi * 964) < 1e-6                # back to theta = 0 mod pi
@@ -114,40 +114,6 @@ def test_section_in_island_rejects_a_slip(isl964):
     assert not islands.section_in_island(th, om + 0.6, isl964)      # out of the band
 
 
-# ----------------------------------------------------------------------------- bisection
-
-def test_bisect_finds_a_known_boundary():
-    edge = 0.31370
-    b = islands.bisect_boundary(lambda x: x < edge, 0.0, 1.0, 1e-4)
-    assert b.found and b.inside < edge <= b.outside
-    assert b.tolerance <= 1e-4 and b.outside - b.inside == pytest.approx(b.tolerance)
-    # Works in the other direction too (inside above outside).
-    b = islands.bisect_boundary(lambda x: x > -edge, 0.0, -1.0, 1e-4)
-    assert b.outside <= -edge < b.inside
-
-
-def test_ray_boundary_is_the_innermost():
-    pred = lambda d: d < 0.3 or 0.5 <= d < 0.6                       # noqa: E731
-    b = islands.ray_boundary(pred, 0.05, 2.0, 1e-3)
-    assert b.found and b.inside < 0.3 <= b.outside and b.tolerance <= 1e-3
-    b = islands.ray_boundary(lambda d: True, 0.1, 0.35, 1e-3)
-    assert not b.found and b.outside is None and b.inside == pytest.approx(0.35)
-    assert math.isinf(b.tolerance)
-
-
-def test_bisect_validation():
-    with pytest.raises(ValueError, match="tol"):
-        islands.bisect_boundary(lambda x: True, 0.0, 1.0, 0.0)
-    with pytest.raises(ValueError, match="differ"):
-        islands.bisect_boundary(lambda x: True, 1.0, 1.0, 0.1)
-    with pytest.raises(ValueError, match="not a bracket"):
-        islands.bisect_boundary(lambda x: True, 0.0, 1.0, 0.1, check_ends=True)
-    with pytest.raises(ValueError, match="step"):
-        islands.ray_boundary(lambda d: True, -0.1, 1.0, 0.01)
-    with pytest.raises(ValueError, match="max_distance"):
-        islands.ray_boundary(lambda d: True, 0.1, 0.0, 0.01)
-
-
 # ----------------------------------------------------------------------------- scans
 
 def test_candidate_rotations():
@@ -172,13 +138,13 @@ def test_group_islands_merges_and_splits():
     keys = ["a", "a", "a", "a", "a", "b", "b", "b", "b"]
     # shuffled input order must not matter
     perm = np.array([4, 0, 8, 2, 6, 1, 3, 7, 5])
-    g = islands.group_islands(w[perm], [keys[i] for i in perm], st[perm], 0.05)
+    g = catalogue.group_islands(w[perm], [keys[i] for i in perm], st[perm], 0.05)
     got = [sorted(float(w[perm][i]) for i in grp) for grp in g]
     assert got == [[1.0, 1.05, 1.10], [1.20], [1.25, 1.30], [1.60, 1.65]]
     with pytest.raises(ValueError, match="same length"):
-        islands.group_islands(w, keys[:-1], st, 0.05)
+        catalogue.group_islands(w, keys[:-1], st, 0.05)
     with pytest.raises(ValueError, match="step"):
-        islands.group_islands(w, keys, st, 0.0)
+        catalogue.group_islands(w, keys, st, 0.0)
 
 
 def _rec(theta0, omega0, stable, label="regular aligned", comm="964:1", dev=0.1, mean=None,
@@ -196,7 +162,7 @@ def test_catalogue_islands_rows():
             _rec(0.0, 963.9, True, dev=0.1), _rec(0.0, 963.95, True, dev=0.01, mean=963.9998),
             _rec(0.0, 964.0, True, dev=0.05), _rec(0.0, 964.05, False),
             _rec(1.0, 964.0, True, label="switching", comm="3857:4", dev=0.0)]
-    rows = islands.catalogue_islands(recs, 0.05)
+    rows = catalogue.catalogue_islands(recs, 0.05)
     assert len(rows) == 2
     r = rows[0]
     assert r["label"] == "regular aligned" and r["commensurability"] == "964:1"
@@ -204,7 +170,7 @@ def test_catalogue_islands_rows():
     assert r["half_width_omega_n"] == pytest.approx(0.5 * 0.15 + 0.025)
     assert r["half_width_theta_rad"] == pytest.approx(0.2)
     assert rows[1]["kind"] == "switching" and rows[1]["line_theta_rad"] == 1.0
-    on, which = islands.on_catalogue([0.01, 0.01, 1.5], [963.95, 964.5, 963.95], rows)
+    on, which = catalogue.on_catalogue([0.01, 0.01, 1.5], [963.95, 964.5, 963.95], rows)
     assert list(on) == [True, False, False] and which[0] == 0
 
 
@@ -214,7 +180,7 @@ def test_catalogue_majority_label_and_levels():
             _rec(1.57, 958.40, True, "jumping sidewise", "1917:2", dev=0.02, levels=lv),
             _rec(1.57, 958.45, True, "jumping sidewise", "1917:2", dev=0.03, levels=lv),
             _rec(1.57, 958.50, True, "regular sidewise", "1917:2", dev=0.04)]
-    rows = islands.catalogue_islands(recs, 0.05)
+    rows = catalogue.catalogue_islands(recs, 0.05)
     assert len(rows) == 1
     r = rows[0]
     assert r["kind"] == "jumping"          # tie 2:2 -> the most central member's label
@@ -260,14 +226,14 @@ def test_apply_centre_names_a_period_doubled_island_jumping():
             _rec(math.pi / 2, 958.40, True, "jumping sidewise", "1917:2", dev=0.02, levels=lv),
             _rec(math.pi / 2, 958.45, True, "regular sidewise", "1917:2", dev=0.04),
             _rec(math.pi / 2, 958.50, True, "regular sidewise", "1917:2", dev=0.05)]
-    rows = islands.catalogue_islands(recs, 0.05)
-    assert rows[0]["kind"] == "regular" and islands.on_symmetry_line(rows[0])
+    rows = catalogue.catalogue_islands(recs, 0.05)
+    assert rows[0]["kind"] == "regular" and catalogue.on_symmetry_line(rows[0])
     centre = dict(omega=958.4998, trace=-2.17, commensurability="1917:2", theta_a=math.pi / 2)
-    assert islands.apply_centre(rows[0], centre, recs, 0.05)
+    assert catalogue.apply_centre(rows[0], centre, recs, 0.05)
     assert rows[0]["kind"] == "jumping" and rows[0]["elliptic"] is False
     assert rows[0]["center_omega_n"] == 958.4998 and rows[0]["omega_level_high_n"] == 958.579
     # another resonance's periodic point, or one far away, is not used
-    rows = islands.catalogue_islands(recs, 0.05)
-    assert not islands.apply_centre(rows[0], dict(centre, commensurability="959:1"), recs, 0.05)
-    assert not islands.apply_centre(rows[0], dict(centre, omega=959.5), recs, 0.05)
+    rows = catalogue.catalogue_islands(recs, 0.05)
+    assert not catalogue.apply_centre(rows[0], dict(centre, commensurability="959:1"), recs, 0.05)
+    assert not catalogue.apply_centre(rows[0], dict(centre, omega=959.5), recs, 0.05)
     assert rows[0]["kind"] == "regular" and rows[0]["trace"] is None

@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from hy51lib import HY51, kepler
+from hy51lib import HY51
+from hy51lib.core import kepler
 
 
 @pytest.mark.parametrize("e", [0.0, 0.3, 0.9684, 0.999])

@@ -3,7 +3,8 @@ import json
 
 import pytest
 
-from hy51lib import pipeline, report
+from hy51lib.publish import pipeline
+from hy51lib.run import paths
 
 # The keys each section's results must carry (the issues' lists).
 REQUIRED = {
@@ -32,7 +33,7 @@ SECTIONS = pipeline.available_sections()
 @pytest.mark.notebook
 @pytest.mark.parametrize("section", SECTIONS)
 def test_notebook_runs_in_ci_mode(section):
-    root = report.project_root()
+    root = paths.project_root()
     out = pipeline.execute(section, "ci", root=root)
     assert out.exists()
     doc = json.loads((root / "results" / "ci" / f"{section}.json").read_text())

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hy51lib import HY51, Body, planar
-from hy51lib.planar import _kernel_params, integrate_stops
+from hy51lib.planar import kernel_params, integrate_stops
 
 # Aphelion states sampling |omega| <= 2000 n: retrograde, slow, the low-end, chaotic
 # middle, the resonances and beyond.
@@ -71,7 +71,7 @@ def test_time_reversal_symmetry(method):
 
 @pytest.mark.parametrize("kernel", [integrate_stops, planar.integrate_stops_dop853])
 def test_free_rotation_without_torque(kernel):
-    p = _kernel_params(HY51)
+    p = kernel_params(HY51)
     p[1] = 0.0  # sigma = 0: free rotation, theta advances by 2 pi w per orbit exactly
     out = np.empty((3, 2))
     stops = np.array([math.pi, 3 * math.pi, 5 * math.pi])
@@ -89,8 +89,8 @@ def test_methods_agree_over_twenty_orbits():
 
 
 def test_integrator_version_names_both_kernels():
-    from hy51lib import integrate, taylor
-    assert taylor.TAYLOR_VERSION in integrate.INTEGRATOR_VERSION
+    from hy51lib.core import dop853, taylor
+    assert taylor.TAYLOR_VERSION in dop853.INTEGRATOR_VERSION
 
 
 @pytest.mark.parametrize("method", planar.METHODS)

@@ -4,7 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from hy51lib import HY51, report, store
+from hy51lib import HY51
+from hy51lib.publish import report
+from hy51lib.run import outputs, paths, store
 
 
 def test_stable_hash_order_independent_and_sensitive():
@@ -52,7 +54,7 @@ def _mini_root(tmp_path, rows, results):
     import yaml
     (tmp_path / "reference" / "paper_values.yaml").write_text(yaml.safe_dump({"rows": rows}))
     for sec, doc in results.items():
-        report.save_results(sec, "paper", doc, root=tmp_path)
+        outputs.save_results(sec, "paper", doc, root=tmp_path)
     return tmp_path
 
 
@@ -76,17 +78,17 @@ def test_reproduction_table_statuses(tmp_path):
 
 def test_save_results_jsonable(tmp_path):
     (tmp_path / "reference").mkdir()
-    out = report.save_results("x", "ci", {"a": np.float64(1.5), "b": np.arange(3), "c": math.nan,
+    out = outputs.save_results("x", "ci", {"a": np.float64(1.5), "b": np.arange(3), "c": math.nan,
                                           "d": np.bool_(True)}, root=tmp_path)
     doc = json.loads(out.read_text())
     assert doc["a"] == 1.5 and doc["b"] == [0, 1, 2] and doc["c"] is None and doc["d"] is True
     assert out.parent == tmp_path / "results" / "ci"
     with pytest.raises(ValueError, match="mode must be one of"):
-        report.paths("full", tmp_path)
+        paths.folders("full", tmp_path)
 
 
 def test_paper_and_ci_outputs_are_separate(tmp_path):
-    p, c = report.paths("paper", tmp_path), report.paths("ci", tmp_path)
+    p, c = paths.folders("paper", tmp_path), paths.folders("ci", tmp_path)
     assert p["figures"] == tmp_path / "figures"
     assert c["figures"] != p["figures"] and c["results"] != p["results"]
     assert c["cache"] != p["cache"]

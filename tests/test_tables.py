@@ -130,7 +130,7 @@ def test_definitions_by_direct_integration():
     """dω and δφ of the table are those of PHYSICS.md, and π-periodic in φ."""
     w, phi = 964.0, 0.8
     dw, dp = tables.direct([w, w], [phi, phi + math.pi])
-    p = planar._kernel_params(HY51)
+    p = planar.kernel_params(HY51)
     th0 = phi - math.pi * w
     th1, w1, st = planar.one_orbit(th0, w, p, 1e-12, 1e-12, 10_000_000)
     assert st == 0
@@ -180,7 +180,7 @@ def test_cache_roundtrip_corruption_and_key(small_table):
 
 def test_interrupted_build_resumes(tmp_path, monkeypatch):
     spec = GridSpec((Band(10.0, 14.0, 0.25, 8),), rtol=1e-10, atol=1e-10)   # 17 rows
-    real = tables._row_task
+    real = tables.row_task
     calls = {"n": 0}
 
     def flaky(task):
@@ -191,7 +191,7 @@ def test_interrupted_build_resumes(tmp_path, monkeypatch):
 
     flaky.__qualname__ = real.__qualname__          # the same job for the checkpoints
     flaky.__module__ = real.__module__
-    monkeypatch.setattr(tables, "_row_task", flaky)
+    monkeypatch.setattr(tables, "row_task", flaky)
     with pytest.raises(KeyboardInterrupt):
         tables.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path, n_workers=1,
                              progress=False, verbose=False)
@@ -206,7 +206,7 @@ def test_interrupted_build_resumes(tmp_path, monkeypatch):
                              progress=False, verbose=False)
     redone = calls["n"] + 10_000
     assert redone == 17 - saved                      # saved rows are not redone
-    monkeypatch.setattr(tables, "_row_task", real)
+    monkeypatch.setattr(tables, "row_task", real)
     ref = tables.build(spec, HY51, n_workers=2, progress=False)
     assert np.array_equal(ref.values[0][0], t.values[0][0])
     assert np.array_equal(ref.values[0][1], t.values[0][1])

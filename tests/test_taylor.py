@@ -1,11 +1,13 @@
-"""The hand-written Taylor kernel (hy51lib.taylor) against heyoka.py and DOP853."""
+"""The hand-written Taylor kernel (hy51lib.core.taylor) against heyoka.py and DOP853."""
 import math
 
 import numpy as np
 import pytest
 
-from hy51lib import HY51, peers, planar, taylor
-from hy51lib.integrate import STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
+from hy51lib import HY51, planar
+from hy51lib.testing import peers
+from hy51lib.core import taylor
+from hy51lib.core.dop853 import STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
 
 P = np.array([HY51.e, HY51.sigma, math.sqrt(1.0 - HY51.e ** 2)])
 

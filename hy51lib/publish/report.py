@@ -1,144 +1,19 @@
-"""Where results go, and the reproduction table (results -> REPRODUCTION.md).
-
-Modes keep smoke runs away from the paper's outputs:
-
-=========  ===============================  ===============================
-mode       statistics, executed notebooks   figures
-=========  ===============================  ===============================
-``paper``  ``results/paper/``               ``figures/``
-``ci``     ``results/ci/``                  ``results/ci/figures/``
-=========  ===============================  ===============================
-
-Heavy intermediate data (sections, tables, ensembles) are cached under
-``.cache/<mode>/`` by ``store.memo`` so plotting never reruns a simulation.
+"""The reproduction table: the paper's values beside ours (results -> REPRODUCTION.md).
 
 The paper's values live in one data file, ``reference/paper_values.yaml``; ours come
 only from ``results/paper/*.json``.  ``write_reproduction()`` puts them side by side.
 """
 from __future__ import annotations
 
-import datetime as _dt
-import json
-import math
-import os
-import platform
-import subprocess
 from pathlib import Path
 
 import numpy as np
 
-from .store import atomic_write_text
+from ..run.paths import project_root
+from ..run.outputs import load_results
+from ..run.store import atomic_write_text
 
-__all__ = ["MODES", "project_root", "paths", "save_results", "load_results", "savefig",
-           "reference_rows", "reproduction_table", "write_reproduction", "to_jsonable"]
-
-MODES = ("paper", "ci")
-
-
-def project_root() -> Path:
-    """The repository root: ``$HY51_ROOT``, else the first parent holding ``reference/``."""
-    env = os.environ.get("HY51_ROOT")
-    if env:
-        return Path(env).resolve()
-    here = Path.cwd().resolve()
-    for d in (here, *here.parents):
-        if (d / "reference" / "paper_values.yaml").exists():
-            return d
-    pkg = Path(__file__).resolve().parent.parent
-    if (pkg / "reference" / "paper_values.yaml").exists():
-        return pkg
-    return here
-
-
-def _check_mode(mode):
-    if mode not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-    return mode
-
-
-def paths(mode, root=None) -> dict:
-    """Output folders of a mode: ``results``, ``figures``, ``notebooks``, ``cache``."""
-    _check_mode(mode)
-    root = Path(root) if root is not None else project_root()
-    res = root / "results" / mode
-    d = {"results": res,
-         "figures": root / "figures" if mode == "paper" else res / "figures",
-         "notebooks": res / "notebooks",
-         "cache": root / ".cache" / mode}
-    for p in d.values():
-        p.mkdir(parents=True, exist_ok=True)
-    return d
-
-
-def to_jsonable(obj):
-    """Convert numpy scalars/arrays and non-finite floats into plain JSON values."""
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    return obj
-
-
-def _git_commit(root):
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root,
-                              capture_output=True, text=True, timeout=10).stdout.strip() or None
-    except Exception:
-        return None
-
-
-def save_results(section, mode, stats, parameters=None, root=None) -> Path:
-    """Write ``results/<mode>/<section>.json`` atomically.
-
-    Parameters
-    ----------
-    section : str
-        Notebook/section name (``switching``, ``captures``, ...).
-    mode : {"paper", "ci"}
-    stats : dict
-        Every statistic the section computes (plain values, lists, numpy values).
-    parameters : dict, optional
-        The notebook's parameters, recorded beside the statistics.
-    """
-    from . import __version__
-    root = Path(root) if root is not None else project_root()
-    out = paths(mode, root)["results"] / f"{section}.json"
-    doc = {"section": section, "mode": mode, **to_jsonable(stats),
-           "_meta": {"hy51lib": __version__, "commit": _git_commit(root),
-                     "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-                     "python": platform.python_version(), "machine": platform.machine(),
-                     "cores": os.cpu_count(),
-                     "parameters": to_jsonable(parameters or {})}}
-    atomic_write_text(out, json.dumps(doc, indent=2, sort_keys=False) + "\n")
-    return out
-
-
-def load_results(section, mode="paper", root=None):
-    """The stored statistics of a section, or None."""
-    root = Path(root) if root is not None else project_root()
-    f = root / "results" / mode / f"{section}.json"
-    if not f.exists():
-        return None
-    return json.loads(f.read_text())
-
-
-def savefig(fig, section, name, mode, root=None):
-    """Save a figure as ``<section>-<name>.pdf`` and ``.png`` in the mode's figure folder."""
-    d = paths(mode, root)["figures"]
-    stem = d / f"{section}-{name}"
-    # no creation date in the PDF: an unchanged figure gives an unchanged file
-    fig.savefig(stem.with_suffix(".pdf"), bbox_inches="tight", metadata={"CreationDate": None})
-    fig.savefig(stem.with_suffix(".png"), dpi=150, bbox_inches="tight")
-    return stem.with_suffix(".png")
+__all__ = ["reference_rows", "reproduction_table", "write_reproduction"]
 
 
 # ----------------------------------------------------------------------------- table

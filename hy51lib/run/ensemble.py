@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 import os
 import pickle
+import sys
+import time
 from concurrent.futures import Executor, ThreadPoolExecutor, as_completed
 from pathlib import Path
 
@@ -25,7 +27,7 @@ import numpy as np
 
 from .store import atomic_write_bytes, stable_hash
 
-__all__ = ["trial_seed_sequence", "trial_rng", "default_workers", "run_tasks"]
+__all__ = ["trial_seed_sequence", "trial_rng", "default_workers", "run_tasks", "Progress"]
 
 
 def trial_seed_sequence(master_seed, i):
@@ -46,6 +48,37 @@ def default_workers():
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - non-Linux
         return max(1, os.cpu_count() or 1)
+
+
+class Progress:
+    """Progress of ``n`` tasks: a live tqdm bar on a terminal, else one final line.
+
+    An executed notebook (papermill) or a log keeps only the last state of a bar, which
+    would read as a frozen "0/16"; there the only output is a line written when the work
+    ends, e.g. ``sigma-e grid: 3600 tasks in 212.4 s (400 from checkpoints)``.
+    """
+
+    def __init__(self, n, desc=None, initial=0, stream=None):
+        self.n, self.desc, self.initial, self.count = int(n), desc or "tasks", int(initial), int(initial)
+        self.stream = stream if stream is not None else sys.stderr
+        self.t0 = time.perf_counter()
+        self.bar = None
+        if getattr(self.stream, "isatty", lambda: False)():
+            from tqdm import tqdm
+            self.bar = tqdm(total=self.n, desc=desc, initial=self.initial, file=self.stream)
+
+    def update(self, k):
+        self.count += int(k)
+        if self.bar is not None:
+            self.bar.update(k)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            return
+        resumed = f" ({self.initial} from checkpoints)" if self.initial else ""
+        print(f"{self.desc}: {self.count}/{self.n} tasks in {time.perf_counter() - self.t0:.1f} s"
+              f"{resumed}", file=self.stream, flush=True)
 
 
 def _run_batch(fn, batch):
@@ -82,7 +115,8 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
     desc : str, optional
         Progress-bar label.
     progress : bool
-        Show a tqdm progress bar.
+        Show progress: a live tqdm bar on a terminal, else (an executed notebook, a
+        log) one final line (``Progress``).
 
     Returns
     -------
@@ -126,10 +160,7 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
                 if len(vals) == hi - lo:
                     results[lo:hi] = vals
                     done.add(bi)
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=n, desc=desc, initial=sum(bounds[b][1] - bounds[b][0] for b in done))
+    bar = Progress(n, desc, initial=sum(bounds[b][1] - bounds[b][0] for b in done)) if progress else None
     own = executor is None
     ex = ThreadPoolExecutor(max_workers=workers) if own else executor
     try:

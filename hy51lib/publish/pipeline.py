@@ -2,10 +2,10 @@
 
 Usage::
 
-    python -m hy51lib.pipeline run --mode paper              # every section, paper values
-    python -m hy51lib.pipeline run --mode ci switching       # one section, CI values
-    python -m hy51lib.pipeline run --mode paper jumping -p n_orbits=80
-    python -m hy51lib.pipeline report                        # REPRODUCTION.md only
+    python -m hy51lib.publish.pipeline run --mode paper              # every section, paper values
+    python -m hy51lib.publish.pipeline run --mode ci switching       # one section, CI values
+    python -m hy51lib.publish.pipeline run --mode paper jumping -p n_orbits=80
+    python -m hy51lib.publish.pipeline report                        # REPRODUCTION.md only
 
 Sources are jupytext percent-format scripts ``notebooks/<section>.py`` whose first
 code cell is tagged ``parameters`` (the paper's values).  In CI mode the values of
@@ -20,7 +20,8 @@ import sys
 import time
 from pathlib import Path
 
-from .report import paths, project_root, write_reproduction
+from ..run.paths import folders, project_root, relative
+from .report import write_reproduction
 
 __all__ = ["SECTIONS", "ci_parameters", "execute", "main"]
 
@@ -64,7 +65,7 @@ def execute(section, mode="paper", extra=None, root=None, log_output=False):
     if mode == "ci":
         params.update(ci_parameters(section, root))
     params.update(extra or {})
-    out_dir = paths(mode, root)["notebooks"]
+    out_dir = folders(mode, root)["notebooks"]
     nb = jupytext.read(src)
     nb.metadata.setdefault("kernelspec", {"name": "python3", "display_name": "Python 3",
                                           "language": "python"})
@@ -77,7 +78,7 @@ def execute(section, mode="paper", extra=None, root=None, log_output=False):
                             kernel_name="python3", log_output=log_output, progress_bar=False)
     finally:
         src_ipynb.unlink(missing_ok=True)
-    print(f"[{mode}] {section}: {time.perf_counter() - t0:.1f} s -> {out}")
+    print(f"[{mode}] {section}: {time.perf_counter() - t0:.1f} s -> {relative(out, root)}")
     return out
 
 
@@ -95,7 +96,7 @@ def _parse_kv(items):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m hy51lib.pipeline", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m hy51lib.publish.pipeline", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     run = sub.add_parser("run", help="execute notebooks")

@@ -16,8 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .paths import relative
+
 __all__ = ["stable_hash", "canonical_json", "atomic_write_bytes", "atomic_write_text",
-           "save_npz", "load_npz", "memo"]
+           "save_npz", "load_npz", "memo", "to_jsonable"]
 
 
 def _canon(obj):
@@ -122,7 +124,7 @@ def memo(directory, name, key, compute, *, verbose=True):
         try:
             data = load_npz(path)
             if verbose:
-                print(f"[cache] loaded {path}")
+                print(f"[cache] loaded {relative(path)}")
             return data
         except Exception as exc:  # corrupt or truncated: recompute
             import warnings
@@ -131,3 +133,21 @@ def memo(directory, name, key, compute, *, verbose=True):
     save_npz(path, **data)
     atomic_write_text(path.with_suffix(".key.json"), json.dumps(_canon(key), indent=1))
     return data
+
+
+def to_jsonable(obj):
+    """Convert numpy scalars/arrays and non-finite floats into plain JSON values."""
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    return obj

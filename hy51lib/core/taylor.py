@@ -62,7 +62,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .integrate import (STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
+from .dop853 import (STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
                         STATUS_STEP_UNDERFLOW)
 
 __all__ = ["taylor_stops", "taylor_stops_order", "default_order", "e_to_f",

@@ -1,0 +1,2 @@
+"""From results to the publication: ``report`` (REPRODUCTION.md), ``pipeline``
+(executes the notebooks with papermill)."""

@@ -1,0 +1,74 @@
+"""The one place that knows where things go: results, figures, executed notebooks, caches.
+
+=========  ===============================  ===============================
+mode       statistics, executed notebooks   figures
+=========  ===============================  ===============================
+``paper``  ``results/paper/``               ``figures/``
+``ci``     ``results/ci/``                  ``results/ci/figures/``
+=========  ===============================  ===============================
+
+Heavy intermediate data (sections, tables, ensembles, checkpoints) are cached under
+``.cache/<mode>/`` (``folders(mode)["cache"]``) so plotting never reruns a simulation.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+__all__ = ["MODES", "project_root", "check_mode", "folders", "cache_folder", "relative"]
+
+
+MODES = ("paper", "ci")
+
+
+def project_root() -> Path:
+    """The repository root: ``$HY51_ROOT``, else the first parent holding ``reference/``."""
+    env = os.environ.get("HY51_ROOT")
+    if env:
+        return Path(env).resolve()
+    here = Path.cwd().resolve()
+    for d in (here, *here.parents):
+        if (d / "reference" / "paper_values.yaml").exists():
+            return d
+    pkg = Path(__file__).resolve().parent.parent
+    if (pkg / "reference" / "paper_values.yaml").exists():
+        return pkg
+    return here
+
+
+def check_mode(mode):
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    return mode
+
+
+def folders(mode, root=None) -> dict:
+    """Output folders of a mode: ``results``, ``figures``, ``notebooks``, ``cache``."""
+    check_mode(mode)
+    root = Path(root) if root is not None else project_root()
+    res = root / "results" / mode
+    d = {"results": res,
+         "figures": root / "figures" if mode == "paper" else res / "figures",
+         "notebooks": res / "notebooks",
+         "cache": root / ".cache" / mode}
+    for p in d.values():
+        p.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def cache_folder(mode, name, root=None) -> Path:
+    """The cache folder ``.cache/<mode>/<name>`` (created): tables, checkpoints, memoised data."""
+    d = folders(mode, root)["cache"] / name
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def relative(path, root=None) -> str:
+    """``path`` relative to the project root when inside it (for printed messages:
+    executed notebooks must hold no absolute paths of the machine they ran on)."""
+    root = Path(root) if root is not None else project_root()
+    p = Path(path)
+    try:
+        return str(p.resolve().relative_to(root.resolve()))
+    except ValueError:
+        return p.name

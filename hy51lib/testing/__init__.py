@@ -1,0 +1,1 @@
+"""Independent references for the tests and benchmarks: ``peers`` (heyoka.py systems)."""

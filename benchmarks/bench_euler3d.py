@@ -18,6 +18,7 @@ import sys
 import numpy as np
 
 from hy51lib import HY51_3D, euler3d, planar
+from hy51lib.run.timing import best_of_interleaved
 from hy51lib.testing import peers
 
 ANGLES0 = (-0.01, -0.01, math.pi)
@@ -60,7 +61,7 @@ def main(n_orbits=10):
     runs = {"3d": lambda: euler3d.aphelion_section_3d(ANGLES0, OMEGA0, n_orbits, body),
             "planar": lambda: planar.aphelion_section(math.pi, 964.0, n_orbits, flat),
             "heyoka": lambda: heyoka_run(tas[tol_h], n_orbits)}
-    t3, tp, th = peers.best_of_interleaved(list(runs.values()), ROUNDS)
+    t3, tp, th = best_of_interleaved(list(runs.values()), ROUNDS)
     steps = euler3d.quaternion_section(euler3d.angles_to_quaternion(ANGLES0), OMEGA0, n_orbits,
                                        body)[-1]
     ms3, msp, msh = (1e3 * t / n_orbits for t in (t3, tp, th))

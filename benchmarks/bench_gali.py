@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from hy51lib import HY51, gali, planar
-from hy51lib.testing.peers import best_of_interleaved
+from hy51lib.run.timing import best_of_interleaved
 
 
 def heyoka_systems(body, tol):

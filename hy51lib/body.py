@@ -163,7 +163,7 @@ class Body:
         return np.array([self.e, self.sigma], dtype=np.float64)
 
 
-#: 2006 HY51 with the planar runs' triaxiality (PHYSICS.md).
+#: 2006 HY51 with the planar runs' triaxiality (docs/physics.md).
 HY51 = Body(e=0.9684, period=4.17 * DAYS_PER_YEAR, sigma=0.2, a=2.59, name="2006 HY51")
 
 #: 2006 HY51 with the 3D run's moments: (B-A)/C = 0.1611, (C-A)/B = 0.3423, (C-B)/A = 0.1918.

@@ -2,7 +2,7 @@
 
 ``apse_run`` wraps ``planar.aphelion_section(..., perihelia=True)`` with what every
 section built on one trajectory needs: a disk cache keyed by a hash of every input
-(``store.memo``), and a timing taken after the compiled kernels are loaded, so
+(``run.store.memo``), and a timing taken after the compiled kernels are loaded, so
 ``seconds`` measures integration only.
 """
 import time

@@ -1,6 +1,6 @@
 """Full 3D rotation: Euler's equations with the solar gravity-gradient torque.
 
-Equations (PHYSICS.md, 3D model).  A rigid body with principal moments
+Equations (docs/physics.md, 3D model).  A rigid body with principal moments
 A < B < C (body axes 1, 2, 3) and body-frame angular velocity Omega obeys
 
     I dOmega/dt + Omega x (I Omega) = 3 n^2 (a/r)^3 (r_hat x I r_hat),

@@ -1,6 +1,6 @@
 """The fast tuple map: long random walks of the aphelion spin, and capture detection.
 
-One orbit, aphelion to aphelion, is the map (PHYSICS.md, "Fast tuple map")
+One orbit, aphelion to aphelion, is the map (docs/physics.md, "the fast map")
 
     φ  = (θ + π w) mod π
     w' = w + dω(w, φ)
@@ -36,7 +36,7 @@ thread, process or Dask worker, whatever the number of lanes.
 * ``capture_update`` is the capture detector (below); ``CaptureDetector`` holds its
   parameters.
 * ``run_ensemble`` runs N independent walks from random initial conditions with
-  per-trial seeds (``hy51lib.ensemble``), in threads or on any Executor.
+  per-trial seeds (``hy51lib.run.ensemble``), in threads or on any Executor.
 
 Capture detector
 ----------------
@@ -326,7 +326,7 @@ def random_initial(rng, omega_range=(0.0, 970.0)):
 
 
 def initial_states(master_seed, trials, omega_range=(0.0, 970.0)):
-    """The initial states of the given trial indices (``ensemble.trial_rng`` seeds)."""
+    """The initial states of the given trial indices (``run.ensemble.trial_rng`` seeds)."""
     from .run.ensemble import trial_rng
     pairs = [random_initial(trial_rng(master_seed, int(i)), omega_range) for i in trials]
     return (np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs]))
@@ -357,7 +357,7 @@ def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=Capture
     Trial ``i`` draws its initial state from ``ensemble.trial_rng(master_seed, i)``, so
     the results depend on (master_seed, i) only — not on the executor, the number of
     workers, the grouping or the order of execution.  Trials run in groups of
-    ``group_size`` (``lanes`` interleaved walks each) through ``ensemble.run_tasks``: a
+    ``group_size`` (``lanes`` interleaved walks each) through ``run.ensemble.run_tasks``: a
     thread pool by default (the kernel releases the GIL), or any Executor (e.g. Dask's
     ``Client.get_executor()``).  With ``checkpoint_dir`` every finished group is kept on
     disk and a restarted run repeats none of them.

@@ -8,7 +8,7 @@ is integrated together with two copies of its tangent (variational) equations
 
     d(dtheta)/dE = rho dw,    d(dw)/dE = -3 sigma cos 2(theta - f) / rho^2 dtheta,
 
-a 6-component system, with the same DOP853 stepper (``integrate.make_dop853``).
+a 6-component system, with the same DOP853 stepper (``core.dop853.make_dop853``).
 The two deviation vectors start orthonormal in a random (seeded) orientation and
 are renormalised to unit length at every aphelion; GALI(2) there is the area of the
 parallelogram of the two *unit* vectors, |det[w1_hat w2_hat]| (Skokos, Bountis &
@@ -39,7 +39,7 @@ textbook check in ``tests/test_gali.py``.
 
 ``lyapunov_max`` estimates the maximal Lyapunov exponent per orbit, either from two
 nearby trajectories of the plain planar equation (Benettin's shadow method, run with
-the default plain kernel, the Taylor series of ``hy51lib.taylor``: independent of the
+the default plain kernel, the Taylor series of ``hy51lib.core.taylor``: independent of the
 tangent equations and of their DOP853 integrator) or from the growth of a tangent vector.
 """
 from __future__ import annotations
@@ -73,7 +73,7 @@ __all__ = ["tangent_rhs", "make_gali2", "gali2_orbits", "gali2", "GaliResult",
 GALI_VERSION = "gali2-2"
 
 #: The integrator the GALI(2) kernels run on: the DOP853 part of
-#: ``integrate.INTEGRATOR_VERSION`` ("dop853-2+taylor-f-1" -> "dop853-2"; the planar
+#: ``core.dop853.INTEGRATOR_VERSION`` ("dop853-2+taylor-f-1" -> "dop853-2"; the planar
 #: Taylor kernel is not used by GALI(2)).  Cache keys of GALI results use
 #: (GALI_VERSION, KERNEL_VERSION), so a change to the Taylor kernel alone does not
 #: invalidate them.
@@ -376,7 +376,7 @@ def _task_body(task):
 
 
 def count_task(task):
-    """``gali2_count`` for one grid point, for ``ensemble.run_tasks`` (any executor).
+    """``gali2_count`` for one grid point, for ``run.ensemble.run_tasks`` (any executor).
 
     ``task`` is a dict with ``sigma``, ``e`` and optionally ``period`` (days),
     ``theta0``, ``omega0``, ``max_orbits``, ``threshold``, ``phi``, ``rtol``, ``atol``.

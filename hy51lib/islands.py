@@ -499,7 +499,7 @@ def scan_start(theta0, omega0, n_orbits, *, body=HY51, half_range=0.5, max_order
 
 
 # ----------------------------------------------------------------------------- tasks
-# Module-level task functions for ``ensemble.run_tasks`` (each returns a small dict
+# Module-level task functions for ``run.ensemble.run_tasks`` (each returns a small dict
 # including ``orbits``, the number of orbits it integrated, for cost accounting).
 
 def _counting(pred_with_orbits):

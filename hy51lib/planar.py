@@ -1,6 +1,6 @@
 """Planar (1D) spin-orbit dynamics: direct integration from aphelion to aphelion.
 
-The equation (PHYSICS.md, planar model), in the mean anomaly M = n t and with
+The equation (docs/physics.md, planar model), in the mean anomaly M = n t and with
 w = omega / n:
 
     dtheta/dM = w,    dw/dM = -(3/2) sigma (a/r)^3 sin 2(theta - f)
@@ -16,9 +16,9 @@ through the perihelion E = 2k pi to the aphelion E = (2k+1) pi.
 Two kernels with one contract (stops in E, states (theta unwrapped, w)):
 
 * ``method="taylor"`` (default): the hand-written adaptive Taylor series of
-  ``hy51lib.taylor`` (2.6x faster than heyoka.py at equal accuracy at 964 n, see
+  ``hy51lib.core.taylor`` (2.6x faster than heyoka.py at equal accuracy at 964 n, see
   ``benchmarks/bench_planar.py``); one tolerance, ``rtol``.
-* ``method="dop853"``: the shared DOP853 core of ``hy51lib.integrate`` with a cap on
+* ``method="dop853"``: the shared DOP853 core of ``hy51lib.core.dop853`` with a cap on
   the torque phase advanced per step; ``rtol`` and ``atol``.
 """
 import math

@@ -5,7 +5,7 @@ spin ``w = ω_ap / n`` and of the *free perihelion phase*
 
     φ = (θ_ap + π w) mod π                      (the phase free rotation would give),
 
-tabulated once by direct integration (PHYSICS.md, "Fast tuple map"):
+tabulated once by direct integration (docs/physics.md, "the fast map"):
 
     dω(w, φ) = w(+T/2) − w(−T/2)                                  [units of n]
     δφ(w, φ) = θ(+T/2) − θ(−T/2) − π (w(−T/2) + w(+T/2))          [rad]
@@ -58,7 +58,7 @@ table is undefined: ``evaluate`` returns NaN and the map stops (``left_table``).
 Cache
 -----
 ``load_or_build`` keys the file by a hash of everything that changes its values
-(body, grid, tolerances, ``integrate.INTEGRATOR_VERSION``, format version), writes
+(body, grid, tolerances, ``core.dop853.INTEGRATOR_VERSION``, format version), writes
 atomically with a checksum, verifies it on load (a corrupt file is rebuilt with a
 warning) and checkpoints finished rows while building, so an interrupted build
 resumes where it stopped.

@@ -43,6 +43,10 @@
 # half a step (resolution ±step/2); in θ, the largest |θ_ap − cycle| of any member's
 # section (the outermost invariant curve found; a lower bound).  The 964:1 and chain
 # notebooks measure half-widths precisely by bisection; this catalogue is the survey.
+#
+# The experiments live in `hy51lib.studies.atlas` (`compute(params)`, memoised and
+# checkpointed under `.cache/<mode>/atlas/`); this notebook validates the parameters,
+# runs it once, writes the catalogue and the figure, and saves the statistics.
 
 # %% tags=["parameters"]
 mode = "paper"
@@ -59,224 +63,79 @@ zooms = [[962.0, 968.0], [1040.0, 1044.0]]  # omega windows of the detail panels
 n_workers = 0                # 0: all cores
 
 # %%
-import csv
-import io
+from hy51lib.studies import atlas as study
+
+params = study.validate(dict(
+    mode=mode, omega_min=omega_min, omega_max=omega_max, scan_step=scan_step, thetas=thetas,
+    n_orbits=n_orbits, half_range=half_range, psi_max=psi_max, max_order=max_order,
+    refine_centres=refine_centres, zooms=zooms, n_workers=n_workers))
+
+# %%
 import math
 import time
 
+import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hy51lib import HY51, catalogue, islands
-from hy51lib.run import ensemble, store
-from hy51lib.run import outputs, paths
-from hy51lib.core.dop853 import INTEGRATOR_VERSION
+from hy51lib.run import outputs, paths, store
 
-SECTION = "atlas"
-P = paths.folders(mode)
 t_start = time.perf_counter()
-workers = n_workers or ensemble.default_workers()
-n_w = int(round((omega_max - omega_min) / scan_step)) + 1
-omegas = omega_min + scan_step * np.arange(n_w)
-starts = [dict(theta0=float(t), omega0=float(w), n_orbits=n_orbits, half_range=half_range,
-               psi_max=psi_max, max_order=max_order, keep_section=True)
-          for t in thetas for w in omegas]
-print(f"{len(starts)} starts: {len(thetas)} lines x {n_w} spins")
 
 # %% [markdown]
-# ## Scan (cached; checkpointed so an interrupted run resumes)
-
-# %%
-scan_key = dict(section=SECTION + "-scan", omega_min=omega_min, omega_max=omega_max,
-                step=scan_step, thetas=list(thetas), n_orbits=n_orbits, half_range=half_range,
-                psi_max=psi_max, max_order=max_order, body=HY51,
-                integrator=INTEGRATOR_VERSION, islands=islands.ISLANDS_VERSION)
-SCALARS = ("theta0", "omega0", "n_done", "omega_mean", "omega_min", "omega_max", "theta_dev")
-
-
-def compute_scan():
-    w0, c0 = time.perf_counter(), time.process_time()
-    res = ensemble.run_tasks(islands.scan_task, starts, n_workers=workers,
-                             checkpoint_dir=P["cache"] / "checkpoints", job_key=scan_key,
-                             batch_size=40, desc="atlas scan")
-    out = {k: np.array([np.nan if r[k] is None else r[k] for r in res], dtype=float)
-           for k in SCALARS}
-    for k in ("kind", "orientation", "label", "commensurability", "reason"):
-        out[k] = np.array([str(r[k]) for r in res])
-    out["stable"] = np.array([r["stable"] for r in res])
-    out["survived"] = np.array([r["survived"] for r in res])
-    out["theta_cycle0"] = np.array([r["theta_cycle"][0] if r["theta_cycle"] else np.nan
-                                    for r in res])
-    out["level_hi"] = np.array([r["omega_levels"][0] if r["omega_levels"] else np.nan
-                                for r in res])
-    out["level_lo"] = np.array([r["omega_levels"][1] if r["omega_levels"] else np.nan
-                                for r in res])
-    st = [i for i, r in enumerate(res) if r["stable"]]
-    out["sec_index"] = np.array(st, dtype=int)
-    out["sec_theta"] = np.array([res[i]["theta_ap"] for i in st]).reshape(len(st), n_orbits + 1)
-    out["sec_omega"] = np.array([res[i]["omega_ap"] for i in st]).reshape(len(st), n_orbits + 1)
-    out["orbits"] = int(sum(r["orbits"] for r in res))
-    out["wall_seconds"] = time.perf_counter() - w0
-    out["cpu_seconds"] = time.process_time() - c0
-    return out
-
-
-scan = store.memo(P["cache"], SECTION + "-scan", scan_key, compute_scan)
-print(f"{int(scan['stable'].sum())} stable starts of {scan['stable'].size}; "
-      f"{int(scan['orbits'])} orbits")
-
-
-def none_if_nan(x):
-    return None if (isinstance(x, float) and math.isnan(x)) else x
-
-
-def none_if_str(x):
-    return None if x == "None" else x
-
-
-records = []
-for i in range(scan["stable"].size):
-    lvl = (None if math.isnan(scan["level_hi"][i]) else
-           (float(scan["level_hi"][i]), float(scan["level_lo"][i])))
-    records.append(dict(
-        theta0=float(scan["theta0"][i]), omega0=float(scan["omega0"][i]),
-        stable=bool(scan["stable"][i]), kind=none_if_str(str(scan["kind"][i])),
-        orientation=none_if_str(str(scan["orientation"][i])),
-        label=none_if_str(str(scan["label"][i])),
-        commensurability=none_if_str(str(scan["commensurability"][i])),
-        omega_mean=float(scan["omega_mean"][i]),
-        theta_dev=none_if_nan(float(scan["theta_dev"][i])), omega_levels=lvl,
-        theta_cycle=(None if math.isnan(scan["theta_cycle0"][i])
-                     else (float(scan["theta_cycle0"][i]),))))
-rows = catalogue.catalogue_islands(records, scan_step)
-print(f"{len(rows)} islands")
-
-# %% [markdown]
-# ## Centres of the regular islands on their symmetry lines (cached)
-
-# %%
-ref_idx = [j for j, r in enumerate(rows) if refine_centres and catalogue.on_symmetry_line(r)]
-ref_key = dict(section=SECTION + "-centres", scan=scan_key,
-               guesses=[[rows[j]["line_theta_rad"], rows[j]["center_omega_n"]] for j in ref_idx])
-
-
-def compute_centres():
-    w0, c0 = time.perf_counter(), time.process_time()
-    res = ensemble.run_tasks(islands.center_task,
-                             [dict(theta_a=rows[j]["line_theta_rad"] % math.pi,
-                                   omega_guess=rows[j]["center_omega_n"], half_range=0.2)
-                              for j in ref_idx], n_workers=workers, desc="centres")
-    ok = np.array(["error" not in r for r in res])
-    return dict(ok=ok, omega=np.array([r.get("omega", np.nan) for r in res]),
-                trace=np.array([r.get("trace", np.nan) for r in res]),
-                comm=np.array([str(r.get("commensurability")) for r in res]),
-                orbits=40 * len(res), wall_seconds=time.perf_counter() - w0,
-                cpu_seconds=time.process_time() - c0)
-
-
-cent = store.memo(P["cache"], SECTION + "-centres", ref_key, compute_centres) if ref_idx else \
-    dict(ok=np.zeros(0, bool), omega=np.zeros(0), trace=np.zeros(0), comm=np.zeros(0, str),
-         orbits=0, wall_seconds=0.0, cpu_seconds=0.0)
-n_moved = 0
-for m, j in enumerate(ref_idx):
-    c = ({"error": "not found"} if not cent["ok"][m] else
-         dict(omega=float(cent["omega"][m]), trace=float(cent["trace"][m]),
-              commensurability=str(cent["comm"][m]), theta_a=rows[j]["line_theta_rad"]))
-    # Kept only if it is this island's (same p:q, within its extent).
-    if not catalogue.apply_centre(rows[j], c, records, scan_step):
-        n_moved += 1
-print(f"refined {len(ref_idx) - n_moved} centres ({n_moved} kept from the scan)")
-
-# %% [markdown]
-# ## Catalogue
-
-# %%
-buf = io.StringIO()
-wr = csv.DictWriter(buf, fieldnames=list(catalogue.CATALOGUE_COLUMNS), extrasaction="ignore",
-                    lineterminator="\n")
-wr.writeheader()
-for r in rows:
-    wr.writerow({k: ("" if r[k] is None else (f"{r[k]:.10g}" if isinstance(r[k], float) else r[k]))
-                 for k in catalogue.CATALOGUE_COLUMNS})
-csv_path = P["results"] / "atlas.csv"
-store.atomic_write_text(csv_path, buf.getvalue())
-print(csv_path)
-kinds = [r["kind"] for r in rows]
-resonances = {(r["kind"], r["orientation"], r["commensurability"]) for r in rows}
-for r in rows[:12]:
-    print(f"{r['line_theta_rad']:.3f} {r['label']:>18s} {r['commensurability']:>8s} "
-          f"{r['center_omega_n']:.4f} ±{r['half_width_omega_n']:.3f} n, "
-          f"θ ±{r['half_width_theta_rad']:.3f}")
-
-# %% [markdown]
-# ## Cross-check with the captures section
-# The fraction of the fast-map walks' end states (aphelion θ, ω, from
+# ## The experiments: scan, catalogue, symmetric centres, captures cross-check (cached)
+# The cross-check: the fraction of the fast-map walks' end states (aphelion θ, ω, from
 # `results/paper/captures.json`, if it exists) that lie on a catalogued island: inside
 # the ellipse of its half-widths about its centre (of all end states, and of those in
 # the scanned spin range).
 
 # %%
-def capture_end_states(doc):
-    """(theta_ap, omega_ap) arrays of the captured walks' end states, or None."""
-    if doc is None:
-        return None
-    cands = [("end_states", "theta_ap_rad", "omega_ap_n"), ("end_states", "theta_rad", "omega_n"),
-             ("end_states", "theta", "omega")]
-    for k, kt, kw in cands:
-        es = doc.get(k)
-        if isinstance(es, dict) and kt in es and kw in es:
-            return np.asarray(es[kt], float), np.asarray(es[kw], float)
-        if isinstance(es, list) and es and isinstance(es[0], dict) and kt in es[0] and kw in es[0]:
-            return (np.array([e[kt] for e in es], float), np.array([e[kw] for e in es], float))
-    for kt, kw in (("end_theta_ap_rad", "end_omega_ap_n"), ("end_theta_rad", "end_omega_n")):
-        if kt in doc and kw in doc:
-            return np.asarray(doc[kt], float), np.asarray(doc[kw], float)
-    return None
-
-
-cap_doc = outputs.load_results("captures", "paper")
-ends = capture_end_states(cap_doc)
-cap_fraction = cap_fraction_in_range = None
-cap_note = ("results/paper/captures.json does not exist yet" if cap_doc is None else
-            "captures.json has no end-state list (end_states.theta_ap_rad/omega_ap_n)"
-            if ends is None else None)
-if ends is not None:
-    th_e, om_e = ends
-    in_range = (om_e >= omega_min) & (om_e <= omega_max)
-    on, which = catalogue.on_catalogue(th_e, om_e, rows)
-    cap_fraction = float(on.sum() / max(1, on.size))
-    cap_fraction_in_range = float(on.sum() / max(1, in_range.sum()))
-    cap_note = (f"{int(on.sum())} of {int(in_range.sum())} end states in "
-                f"{omega_min}..{omega_max} n ({om_e.size} in all) on a catalogued island")
-print(cap_fraction, cap_note)
+res = study.compute(params)
+rows = res["rows"]
+csv_path = paths.project_root() / res["catalogue_csv"]
+store.atomic_write_text(csv_path, res["catalogue_csv_text"])
+print(f"{res['n_stable_starts']} stable starts of {res['n_starts']}; {len(rows)} islands "
+      f"({res['n_centres_refined']} centres refined) -> {paths.relative(csv_path)}")
+for r in rows[:12]:
+    print(f"{r['line_theta_rad']:.3f} {r['label']:>18s} {r['commensurability']:>8s} "
+          f"{r['center_omega_n']:.4f} ±{r['half_width_omega_n']:.3f} n, "
+          f"θ ±{r['half_width_theta_rad'] or math.nan:.3f} rad")
+print("captures:", res["captures_on_catalogue_fraction"], "-", res["captures_note"])
 
 # %% [markdown]
 # ## Figure: all islands in the (θ mod π, ω) plane
-# θ mod π is drawn in [−3π/8, 5π/8) so that the four lines (3π/4 ≡ −π/4) are interior.
+# θ mod π is drawn in [−3π/16, 13π/16) so that the four scan lines 0, π/4, π/2, 3π/4
+# are interior and in increasing order, with the widest margin about the broad aligned
+# islands of θ = 0 (θ is π-periodic: a section reaching past one end of the window
+# reappears at the other).
 # Top left: every island as a bar of its θ half-width (a lower bound: the outermost
 # member's section) about its centre; top right: the stability of the symmetric centres
 # (the trace crosses −2 near 963.5 n: below it the κ:1 and κ:2 centres have
 # period-doubled into jumping resonances); bottom: the members' aphelion sections in
-# two spin windows.
+# two spin windows, coloured by the member's verdict.
 
 # %%
 COL = {"regular": "tab:blue", "switching": "tab:orange", "jumping": "tab:red"}
+X0 = -3 * math.pi / 16                 # left end of the drawn θ mod π range (rad)
 
 
 def xmap(t):
-    return (np.asarray(t) + 3 * math.pi / 8) % math.pi - 3 * math.pi / 8
+    return (np.asarray(t) - X0) % math.pi + X0
 
 
 def theta_omega_axes(ax, lo, hi):
-    """θ_ap mod π (centred as ``xmap`` puts it) against ω_ap / n from lo to hi."""
-    ax.set_xlim(-3 * math.pi / 8, 5 * math.pi / 8)
-    ax.set_ylim(lo, hi)
-    ax.set_xticks([-math.pi / 4, 0, math.pi / 4, math.pi / 2])
-    ax.set_xticklabels(["3π/4", "0", "π/4", "π/2"])
-    ax.set_xlabel(r"$\theta_{\rm ap}$ mod $\pi$")
-    ax.set_ylabel(r"$\omega_{\rm ap}/n$")
+    """θ_ap mod π (as ``xmap`` puts it) against ω_ap from lo to hi (n), padded."""
+    pad = 0.03 * (hi - lo)             # so islands at the ends of the range are not cut
+    ax.set_xlim(X0, X0 + math.pi)
+    ax.set_ylim(lo - pad, hi + pad)
+    ax.set_xticks([0, math.pi / 4, math.pi / 2, 3 * math.pi / 4])
+    ax.set_xticklabels(["0", r"$\pi/4$", r"$\pi/2$", r"$3\pi/4$"])
+    ax.ticklabel_format(axis="y", useOffset=False)
+    ax.set_xlabel(r"$\theta_{\rm ap}$ mod $\pi$ (rad)")
+    ax.set_ylabel(r"$\omega_{\rm ap}$ ($n$)")
 
 
+kinds = [r["kind"] for r in rows]
 fig, axs = plt.subplots(2, 2, figsize=(11, 9))
 ax = axs[0, 0]
 for k, lw, alpha in (("switching", 0.5, 0.6), ("regular", 0.7, 1.0), ("jumping", 0.8, 1.0)):
@@ -285,11 +144,9 @@ for k, lw, alpha in (("switching", 0.5, 0.6), ("regular", 0.7, 1.0), ("jumping",
             x = float(xmap(r["center_theta_rad"]))
             h = r["half_width_theta_rad"] or 0.01
             ax.hlines(r["center_omega_n"], x - h, x + h, color=COL[k], lw=lw, alpha=alpha)
-for k, c in COL.items():
-    ax.plot([], [], color=c, label=f"{k} ({kinds.count(k)})")
 theta_omega_axes(ax, omega_min, omega_max)
-ax.legend(fontsize=8, loc="upper left")
-ax.set_title(f"{len(rows)} islands on 4 lines, step {scan_step} n", fontsize=10)
+ax.set_title(f"{len(rows)} islands on {len(thetas)} lines, step {scan_step} n\n"
+             r"(bar: $\theta$ half-width about the centre)", fontsize=10)
 
 ax = axs[0, 1]
 for orient, mk in (("aligned", "o"), ("sidewise", "s")):
@@ -299,96 +156,61 @@ for orient, mk in (("aligned", "o"), ("sidewise", "s")):
         if sel:
             ax.plot([r["center_omega_n"] for r in sel], [r["trace"] for r in sel], mk,
                     mfc="none", color=c, ms=3, label=f"{k} {orient}")
-ax.axhline(-2, color="0.5", lw=0.7, ls="--")
+ax.axhline(-2, color="0.5", lw=0.7, ls="--", label=r"$|{\rm trace}| = 2$ (stability limit)")
 ax.axhline(2, color="0.5", lw=0.7, ls="--")
-ax.set_xlabel(r"centre $\omega/n$")
+ax.set_xlabel(r"centre $\omega_{\rm ap}$ ($n$)")
 ax.set_ylabel("trace of the one-orbit Jacobian at the centre")
-ax.set_xlim(omega_min, omega_max)
+pad = 0.03 * (omega_max - omega_min)
+ax.set_xlim(omega_min - pad, omega_max + pad)
+ax.ticklabel_format(axis="x", useOffset=False)
 ax.legend(fontsize=7)
 med = {k: np.median([r["half_width_omega_n"] for r in rows if r["kind"] == k])
-       for k in COL if any(r["kind"] == k for r in rows)}
-ax.set_title("stability of the symmetric centres (elliptic: |trace| < 2)\nmedian ω "
-             "half-width: " + ", ".join(f"{k} {v:.3f}" for k, v in med.items()) + " n",
-             fontsize=9)
+       for k in COL if k in kinds}
+ax.set_title("stability of the symmetric centres (elliptic: |trace| < 2)\n"
+             r"median $\omega$ half-width: "
+             + ", ".join(f"{k} {v:.3f}" for k, v in med.items()) + " n", fontsize=9)
 
-sec_i = scan["sec_index"]
+sec_i = res["sec_index"]
 for ax, (lo, hi) in zip(axs[1], zooms):
     lo, hi = max(lo, omega_min - 0.5), min(hi, omega_max + 0.5)
     if lo >= hi:
         ax.set_title("window outside the scan range", fontsize=10)
         continue
     for m, i in enumerate(sec_i):
-        if lo <= scan["omega0"][i] <= hi:
-            ax.plot(xmap(scan["sec_theta"][m]), scan["sec_omega"][m], ".", ms=0.8,
-                    color=COL.get(str(scan["kind"][i]), "k"))
+        if lo <= res["omega0"][i] <= hi:
+            ax.plot(xmap(res["sec_theta"][m]), res["sec_omega"][m], ".", ms=0.8,
+                    color=COL.get(str(res["kind"][i]), "k"))
     for r in rows:
         if lo <= r["center_omega_n"] <= hi and r["kind"] != "switching":
-            ax.annotate(r["commensurability"], (float(xmap(r["center_theta_rad"])) + 0.22,
-                                                r["center_omega_n"]), fontsize=6, va="center")
+            x = float(xmap(r["center_theta_rad"]))
+            dx = (r["half_width_theta_rad"] or 0.0) + 0.05   # beside the island ...
+            right = x < 5 * math.pi / 8                       # ... and inside the axes
+            ax.annotate(r["commensurability"], (x + dx if right else x - dx,
+                                                r["center_omega_n"]),
+                        fontsize=6, va="center", ha="left" if right else "right")
     theta_omega_axes(ax, lo, hi)
     ax.set_title(f"sections of the stable starts, {lo:g}–{hi:g} n", fontsize=10)
+# one legend for the colours of all panels: bars (islands), points (sections), centres
+handles = [matplotlib.lines.Line2D([], [], color=c, marker="o", ms=4, mfc="none",
+                                   label=f"{k} ({kinds.count(k)} islands)")
+           for k, c in COL.items()]
+fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3,
+           fontsize=9, title="kind of the island (bars, centres) or of the member (sections)",
+           title_fontsize=9)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "islands", mode)
+outputs.savefig(fig, study.SECTION, "islands", mode)
+plt.close(fig)
 
 # %% [markdown]
 # ## Statistics
 
 # %%
-orbits = int(scan["orbits"]) + int(cent["orbits"])
-cpu = float(scan["cpu_seconds"]) + float(cent["cpu_seconds"])
-reg = [r for r in rows if r["kind"] == "regular"]
-
-
-def lowest(orientation, elliptic=False):
-    """Lowest centre spin of the regular islands of an orientation (stable centre only)."""
-    return min((r["center_omega_n"] for r in reg if r["orientation"] == orientation
-                and (r["elliptic"] or not elliptic)), default=None)
-
-
-stats = {
-    "n_islands": len(rows),
-    "n_regular": kinds.count("regular"),
-    "n_switching": kinds.count("switching"),
-    "n_jumping": kinds.count("jumping"),
-    "n_regular_aligned": sum(r["orientation"] == "aligned" for r in reg),
-    "n_regular_sidewise": sum(r["orientation"] == "sidewise" for r in reg),
-    "n_resonances": len(resonances),
-    "n_single_start_islands": sum(r["n_starts"] == 1 for r in rows),
-    "scan_step_n": scan_step,
-    "scan_range_n": [omega_min, omega_max],
-    "scan_lines_rad": list(thetas),
-    "n_orbits": n_orbits,
-    "n_starts": len(starts),
-    "n_stable_starts": int(scan["stable"].sum()),
-    "n_centres_refined": len(ref_idx) - n_moved,
-    "n_regular_elliptic": sum(bool(r["elliptic"]) for r in reg),
-    "lowest_regular_aligned_n": lowest("aligned"),
-    "lowest_regular_sidewise_n": lowest("sidewise"),
-    "lowest_regular_elliptic_aligned_n": lowest("aligned", elliptic=True),
-    "lowest_regular_elliptic_sidewise_n": lowest("sidewise", elliptic=True),
-    "switching_commensurabilities": sorted({r["commensurability"] for r in rows
-                                            if r["kind"] == "switching"}),
-    "jumping_islands": [dict(commensurability=r["commensurability"],
-                             center_omega_n=r["center_omega_n"],
-                             levels=[r["omega_level_high_n"], r["omega_level_low_n"]],
-                             line_theta_rad=r["line_theta_rad"])
-                        for r in rows if r["kind"] == "jumping"],
-    "captures_on_catalogue_fraction": cap_fraction,
-    "captures_on_catalogue_fraction_in_range": cap_fraction_in_range,
-    "captures_note": cap_note,
-    "catalogue_csv": str(csv_path.relative_to(paths.project_root())),
-    "orbits_integrated": orbits,
-    "compute_wall_seconds": float(scan["wall_seconds"]) + float(cent["wall_seconds"]),
-    "compute_cpu_seconds": cpu,
-    "ms_per_orbit": 1e3 * cpu / max(1, orbits),
-    "workers": workers,
-}
-{k: v for k, v in stats.items() if k != "jumping_islands"}
-
-# %%
+stats = {k: res[k] for k in study.RESULT_KEYS}
 stats["wall_seconds"] = time.perf_counter() - t_start
-outputs.save_results(SECTION, mode, stats,
-                    parameters=dict(omega_min=omega_min, omega_max=omega_max, scan_step=scan_step,
-                                    thetas=list(thetas), n_orbits=n_orbits, half_range=half_range,
-                                    psi_max=psi_max, max_order=max_order,
-                                    refine_centres=refine_centres, zooms=zooms))
+out = outputs.save_results(study.SECTION, mode, stats,
+                           parameters={k: v for k, v in params.items()
+                                       if k not in ("mode", "n_workers")})
+print(f"{stats['n_islands']} islands: {stats['n_regular']} regular "
+      f"({stats['n_regular_aligned']} aligned, {stats['n_regular_sidewise']} sidewise), "
+      f"{stats['n_switching']} switching, {stats['n_jumping']} jumping; "
+      f"{stats['orbits_integrated']} orbits -> {paths.relative(out)}")

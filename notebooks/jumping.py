@@ -24,6 +24,11 @@
 # θ_ap = π/2, ω = 958.57923 n; the two levels, the aphelion orientation and its
 # spread, the offset from the nearest κ:2 commensurability, and the kind named by the
 # classifier.  Reproduces Fig. 7.
+#
+# The paper also says that θ_ap varies "random process-like … without any signs of a
+# periodic libration-like modulation".  That is measured here, not repeated: a
+# periodogram of θ_ap mod π − π/2 over a run of at least `periodogram_orbits` orbits
+# (`hy51lib.studies.jumping.periodogram`).
 
 # %% tags=["parameters"]
 mode = "paper"
@@ -32,31 +37,33 @@ omega0 = 958.57923            # units of n
 n_orbits = 80
 rtol = 1e-13                  # the Taylor kernel's tolerance (its default)
 atol = 1e-12
+periodogram_orbits = 400       # length of the run whose θ_ap periodogram is taken
+
+# %%
+from hy51lib.studies import jumping as study
+
+params = study.validate(dict(mode=mode, theta0=theta0, omega0=omega0, n_orbits=n_orbits,
+                             rtol=rtol, atol=atol, periodogram_orbits=periodogram_orbits))
 
 # %%
 import math
-import time
 
 import matplotlib.pyplot as plt
 import numpy as np
+from IPython.display import Markdown, display
 
-from hy51lib import HY51, classify, direct, planar
-from hy51lib.run import outputs, paths
-from hy51lib.run import store
+from hy51lib.run import outputs
 
-SECTION = "jumping"
-P = paths.folders(mode)
-t_start = time.perf_counter()
+SECTION = study.SECTION
 
 # %% [markdown]
 # ## Compute (cached on disk by a hash of every input)
 
 # %%
-data = direct.apse_run(theta0, omega0, n_orbits, HY51, rtol=rtol, atol=atol,
-                       cache_dir=P["cache"], name=SECTION)
-verdict = classify.classify(data["theta_ap"], data["omega_ap"], data["theta_peri"],
-                            data["omega_peri"])
-verdict
+res = study.compute(params)
+stats = {k: res[k] for k in study.SAVED}
+verdict = res["verdict"]
+print(f"classifier: {verdict.label}, {verdict.commensurability} (⟨ω⟩ = {verdict.mean_spin_n:.6f} n)")
 
 # %% [markdown]
 # ## Statistics
@@ -65,63 +72,76 @@ verdict
 # rotation per orbit (which keeps θ_ap fixed mod π) is a whole number of half turns.
 
 # %%
-om = data["omega_ap"]
-th_ap = np.mod(data["theta_ap"], math.pi)
-mean_dir, conc = classify.circular_mean_mod_pi(th_ap)
-p, q = (int(x) for x in verdict.commensurability.split(":")) if verdict.commensurability else (None, None)
-hi, lo = verdict.omega_levels if verdict.omega_levels else (float("nan"), float("nan"))
-stats = {
-    "omega_high_n": hi,
-    "omega_low_n": lo,
-    "omega_level_gap_n": hi - lo,
-    "omega_level_spread_n": verdict.omega_spread,
-    "theta_aphelion_mean": mean_dir,
-    "theta_aphelion_spread": float(np.ptp(np.angle(np.exp(2j * (th_ap - mean_dir))) / 2)),
-    "theta_perihelion_mean": classify.circular_mean_mod_pi(data["theta_peri"])[0],
-    "mean_spin_n": verdict.mean_spin_n,
-    "nearest_commensurability": verdict.commensurability,
-    "offset_from_commensurability_n": (hi - p / q) if q else None,
-    "offset_low_from_commensurability_n": (lo - p / q) if q else None,
-    "kind": verdict.kind,
-    "orientation": verdict.orientation,
-    "n_orbits": int(n_orbits),
-    "ms_per_orbit": 1e3 * float(data["seconds"]) / n_orbits,
-}
-stats
+hi, lo = stats["omega_high_n"], stats["omega_low_n"]
+p, q = (int(x) for x in stats["nearest_commensurability"].split(":"))
+print(f"levels {hi:.5f} n and {lo:.5f} n (offsets {stats['offset_from_commensurability_n']:+.5f}, "
+      f"{stats['offset_low_from_commensurability_n']:+.5f} n from {p}/{q}); θ_ap = "
+      f"{stats['theta_aphelion_mean']:.5f} rad ± {stats['theta_aphelion_spread'] / 2:.1e}")
 
 # %% [markdown]
 # ## Fig. 7: the aphelion spin, stepwise (the steps only guide the eye)
 
 # %%
+om = res["omega_ap"]
 k = np.arange(om.size)
 fig, ax = plt.subplots(figsize=(7, 3.4))
-ax.step(k, om, where="post", color="k", lw=0.8)
-ax.plot(k, om, "o", color="tab:blue", ms=3)
-if q:
-    ax.axhline(p / q, color="0.6", ls=":", lw=0.8, label=f"{p}/{q} = {p / q:g}")
-    ax.legend(loc="center right", fontsize=8)
+ax.step(k, om, where="post", color="k", lw=0.8, label="guide to the eye")
+ax.plot(k, om, "o", color="tab:blue", ms=3, label=r"$\omega_{\rm ap}$ at each aphelion")
+ax.axhline(p / q, color="0.6", ls=":", lw=0.8, label=f"{p}/{q} = {p / q:g}")
+ax.legend(loc="center right", fontsize=8)
 ax.set_xlim(-0.5, min(40, om.size - 1) + 0.5)
+ax.ticklabel_format(axis="y", useOffset=False)
 ax.set_xlabel("orbit number")
-ax.set_ylabel(r"$\omega_{\rm ap} / n$")
-ax.set_title(f"jumping resonance: {lo:.5f} n ↔ {hi:.5f} n, θ_ap ≈ {mean_dir:.4f} rad")
+ax.set_ylabel(r"$\omega_{\rm ap}$ (n)")
+ax.set_title(rf"jumping resonance: {lo:.5f} n ↔ {hi:.5f} n, $\theta_{{\rm ap}}$ ≈ "
+             f"{stats['theta_aphelion_mean']:.4f} rad")
 outputs.savefig(fig, SECTION, "fig7", mode)
+plt.close(fig)
 
 # %% [markdown]
-# The aphelion orientation (not shown in the paper): a narrow, irregular scatter
-# about π/2 with no periodic libration.
+# ## The aphelion orientation and its periodogram (not shown in the paper)
 
 # %%
-fig, ax = plt.subplots(figsize=(7, 2.8))
-ax.plot(k, th_ap - math.pi / 2, ".", color="tab:blue")
-ax.set_xlabel("orbit number")
-ax.set_ylabel(r"$\theta_{\rm ap}$ mod $\pi$ − π/2 (rad)")
+pg = res["periodogram"]
+th_long = np.mod(res["theta_ap_long"], math.pi) - math.pi / 2
+kk = np.arange(min(60, th_long.size))
+tt = np.linspace(0, kk[-1], 40 * kk.size)
+fig, axs = plt.subplots(1, 2, figsize=(11, 3.2), gridspec_kw=dict(width_ratios=[1.6, 1]))
+axs[0].plot(tt, 1e6 * (pg["mean"] + pg["amplitude"] * np.cos(2 * np.pi * pg["peak_frequency"] * tt
+                                                            + pg["phase"])),
+            color="0.6", lw=0.7, label="the periodogram peak's sinusoid")
+axs[0].plot(kk, 1e6 * th_long[kk], "o", color="tab:blue", ms=3, label="aphelion k")
+axs[0].set_xlabel("orbit number")
+axs[0].set_ylabel(r"$\theta_{\rm ap}$ mod $\pi$ − π/2 (μrad)")
+axs[0].set_title(f"(a) the first {kk.size} of {stats['periodogram_orbits']} orbits", fontsize=9)
+axs[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 1.0), ncols=2)
+axs[0].set_ylim(-1.6e6 * pg["amplitude"], 1.9e6 * pg["amplitude"])
+axs[1].semilogy(pg["frequency"], pg["share"], color="k", lw=0.8)
+axs[1].plot(pg["peak_frequency"], pg["power_share"], "o", color="tab:red", ms=5,
+            label=f"peak: period {stats['theta_ap_period_orbits']:.2f} orbits, "
+                  f"{100 * stats['theta_ap_power_share']:.0f}% of the variance")
+axs[1].axvline(0.5, color="0.6", ls=":", lw=0.8, label="Nyquist limit (1/2 per orbit)")
+axs[1].set_xlabel("frequency (cycles per orbit)")
+axs[1].set_ylabel("share of the variance")
+axs[1].set_title(r"(b) periodogram of $\theta_{\rm ap}$ − π/2", fontsize=9)
+axs[1].legend(fontsize=7, loc="lower left")
+fig.tight_layout()
 outputs.savefig(fig, SECTION, "theta", mode)
+plt.close(fig)
 
 # %%
-stats["wall_seconds"] = time.perf_counter() - t_start
+display(Markdown(
+    f"θ_ap stays within ±{stats['theta_aphelion_spread'] / 2:.1e} rad of "
+    f"{stats['theta_aphelion_mean']:.5f} rad (π/2 = {math.pi / 2:.5f}), but it is not a random "
+    f"scatter: over {stats['periodogram_orbits']} orbits one frequency, "
+    f"{stats['theta_ap_peak_frequency']:.3f} cycles per orbit (an apparent period of "
+    f"{stats['theta_ap_period_orbits']:.2f} ± {stats['theta_ap_period_resolution_orbits']:.2f} "
+    f"orbits), carries {100 * stats['theta_ap_power_share']:.1f}% of its variance.  The "
+    f"libration is periodic; sampled once per orbit so close to the Nyquist limit of 2 orbits, "
+    f"consecutive aphelia catch it at nearly opposite phases, so the points alternate in sign "
+    f"with an amplitude that seems to vary at random; they all lie on one sinusoid (panel a).  Aphelion sampling cannot tell the "
+    f"apparent frequency f from 1 − f (a true period of {1 / (1 - stats['theta_ap_peak_frequency']):.2f} orbits)."))
+
+# %%
 outputs.save_results(SECTION, mode, stats,
-                    parameters=dict(theta0=theta0, omega0=omega0, n_orbits=n_orbits, rtol=rtol,
-                                    atol=atol))
-print(f"levels {hi:.5f} n and {lo:.5f} n (offsets {stats['offset_from_commensurability_n']:+.5f}, "
-      f"{stats['offset_low_from_commensurability_n']:+.5f} n from {p}/{q}); θ_ap = {mean_dir:.5f} rad "
-      f"± {stats['theta_aphelion_spread'] / 2:.1e}")
+                    parameters={k: v for k, v in params.items() if k != "mode"});

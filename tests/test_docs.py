@@ -39,9 +39,9 @@ def _load_build():
 def _cffconvert_command():
     """How to run cffconvert: imported in this interpreter, or an executable.
 
-    cffconvert 2.0.0 pins jsonschema < 4, which the Jupyter stack of the project's
-    environment cannot share, so it usually lives in an environment of its own, named
-    by HY51_CFFCONVERT (the Makefile sets it) or found on PATH.
+    cffconvert 2.0.0 pins jsonschema < 4, which some tools (JupyterLab's server) cannot
+    share; an environment that holds those can point HY51_CFFCONVERT (or PATH) at a
+    cffconvert installed elsewhere.
     """
     if importlib.util.find_spec("cffconvert") is not None:
         return [sys.executable, "-c", "from cffconvert.cli.cli import cli; cli()"]
@@ -54,9 +54,8 @@ def _cffconvert_command():
 def test_citation_cff_validates_with_cffconvert():
     cmd = _cffconvert_command()
     if cmd is None:
-        pytest.skip("cffconvert cannot be imported here, and neither HY51_CFFCONVERT nor "
-                    "PATH names a cffconvert executable (it pins jsonschema<4, so it is "
-                    "installed in its own environment: see docs/README.md)")
+        pytest.skip("cffconvert cannot be imported (pip install -e '.[test]'), and neither "
+                    "HY51_CFFCONVERT nor PATH names a cffconvert executable")
     proc = subprocess.run(cmd + ["--validate", "-i", str(ROOT / "CITATION.cff")],
                           capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr

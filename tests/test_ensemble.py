@@ -93,6 +93,7 @@ def test_ensemble_independent_of_workers_grouping_and_lanes(table):
     assert r.omega == a[7]["omega"] and r.n_orbits == a[7]["n_orbits"]
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_identical_results(table):
     distributed = pytest.importorskip("distributed")
     ref = fastmap.run_ensemble(table, 8, n_workers=2, group_size=2, **KW)
@@ -141,6 +142,7 @@ def test_checkpoint_resume_after_a_failure(tmp_path):
     assert sorted(STATE["ran"]) == tasks
 
 
+@pytest.mark.slow
 def test_killed_ensemble_resumes_without_loss_or_duplication(tmp_path, table):
     """A run in a subprocess is SIGKILLed midway; the restarted run reuses every
     finished group, recomputes the rest, and equals an uninterrupted run."""

@@ -32,6 +32,7 @@ def _loglog_slope(series, k_min):
 
 # ----------------------------------------------------------------------- chaotic start
 
+@pytest.mark.slow
 @pytest.mark.parametrize("omega0", [500.0, 700.0])
 def test_chaotic_start_decays_at_twice_the_lyapunov_exponent(omega0):
     # theta = pi, omega = 500 n (and 700 n) lie in the chaotic sea of 2006 HY51.

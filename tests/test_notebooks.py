@@ -1,17 +1,27 @@
-"""Execute every section notebook in CI mode and check what it wrote."""
+"""The notebooks: each section has one, each runs in CI mode and finds the paper's science,
+each is thin (narrative, parameters, one call into its study, plots), and each rejects a
+bad parameter before it computes or writes anything."""
+import importlib
 import json
+import math
+import shutil
 
 import pytest
+import yaml
 
 from hy51lib.publish import pipeline
 from hy51lib.run import paths
+
+ROOT = paths.project_root()
+NOTEBOOK_DIR = ROOT / "notebooks"
 
 # The keys each section's results must carry (the issues' lists).
 REQUIRED = {
     "switching": ["omega_mean_n", "omega_spread_n", "theta_aphelion", "theta_perihelion",
                   "commensurability", "kind"],
     "jumping": ["omega_high_n", "omega_low_n", "theta_aphelion_mean", "theta_aphelion_spread",
-                "offset_from_commensurability_n", "kind"],
+                "offset_from_commensurability_n", "kind", "theta_ap_period_orbits",
+                "theta_ap_power_share"],
     "island964": ["center_omega_n", "half_width_theta_rad", "half_width_omega_n",
                   "bisection_tolerance", "escape_kick_n_per_orbit", "kind"],
     "chain": ["centers_n", "commensurabilities", "half_widths_omega_n", "half_widths_theta_rad"],
@@ -20,48 +30,174 @@ REQUIRED = {
     "sigma_e": ["grid_shape", "sigma_range", "e_range", "sigma_crit_at_hy51_e", "hy51_stable",
                 "transition_width_sigma", "boundary"],
     "euler3d": ["n_orbits", "omega3_libration_n", "pitch_libration_rad", "stable",
-                "escape_scale_factor", "escape_orbits", "escape_search", "ms_per_orbit"],
+                "escape_scale_factor", "escape_orbits", "escape_search", "ms_per_orbit",
+                "escape_paper_escapes", "escape_omega3_escapes"],
     "captures": ["n_trials", "max_orbits", "fraction_captured", "capture_orbits_q25",
                  "capture_orbits_q50", "capture_orbits_q90", "regular_fraction",
                  "lowest_regular_state_n", "omega_min_n", "omega_max_n",
                  "ode_confirmed_fraction", "table_rms_error_n", "wall_seconds"],
+    "explore": ["label", "kind", "commensurability", "omega_spread_n"],
 }
 
-SECTIONS = pipeline.available_sections()
 
-
-@pytest.mark.notebook
-@pytest.mark.parametrize("section", SECTIONS)
-def test_notebook_runs_in_ci_mode(section):
-    root = paths.project_root()
-    out = pipeline.execute(section, "ci", root=root)
-    assert out.exists()
-    doc = json.loads((root / "results" / "ci" / f"{section}.json").read_text())
-    assert doc["mode"] == "ci"
-    missing = [k for k in REQUIRED.get(section, []) if k not in doc]
-    assert not missing, f"{section}.json lacks {missing}"
-    figs = list((root / "results" / "ci" / "figures").glob(f"{section}-*.png"))
-    assert figs, f"no figure written by {section}"
-    check = CHECKS.get(section)
-    if check:
-        check(doc)
-
+# ------------------------------------------------- what each section must find (CI mode)
 
 def _switching(doc):
     # Even on CI's short run the classifier must find the paper's kind on its own.
     assert doc["kind"] == "switching" and doc["commensurability"] == "4169:4"
     assert doc["omega_spread_n"] < 0.01
+    assert sorted(round(t / (math.pi / 4)) for t in doc["theta_aphelion"]) == [1, 3]
 
 
 def _jumping(doc):
     assert doc["kind"] == "jumping" and doc["orientation"] == "sidewise"
     assert doc["omega_high_n"] - doc["omega_low_n"] > 0.1
+    assert doc["omega_low_n"] < 958.5 < doc["omega_high_n"]
+    # one frequency of theta_ap dominates (the periodic modulation the paper missed)
+    assert 2.0 <= doc["theta_ap_period_orbits"] <= 3.0 and doc["theta_ap_power_share"] > 0.5
 
 
-CHECKS = {"switching": _switching, "jumping": _jumping}
+def _island964(doc):
+    assert doc["kind"] == "regular aligned" and doc["commensurability"] == "964:1"
+    assert abs(doc["center_omega_n"] - 964.0) < 0.01 and doc["center_elliptic"]
+    assert 0.05 < doc["half_width_omega_n"] < 0.5 and 0.05 < doc["half_width_theta_rad"] < 0.5
+    # a kick per orbit below the island's half-width in omega already removes the body
+    assert 0 < doc["escape_kick_n_per_orbit"] < doc["half_width_omega_n"]
 
 
-def test_every_section_has_a_notebook():
-    assert set(pipeline.SECTIONS) <= set(SECTIONS) | {"island964", "chain", "atlas", "sigma_e",
-                                                      "euler3d", "captures"}
-    assert "switching" in SECTIONS and "jumping" in SECTIONS
+def _chain(doc):
+    assert doc["n_resonances"] == 3 and doc["all_sidewise"]
+    assert doc["commensurabilities"] == ["1927:2", "1929:2", "1931:2"]
+    centres = doc["centers_n"]
+    assert all(abs(b - a - 1.0) < 0.01 for a, b in zip(centres, centres[1:]))
+    assert all(0 < w < 0.5 for w in doc["half_widths_omega_n"])
+
+
+def _atlas(doc):
+    assert doc["n_islands"] >= 1
+    assert doc["n_regular"] + doc["n_switching"] + doc["n_jumping"] == doc["n_islands"]
+    assert 0.0 <= doc["captures_on_catalogue_fraction"] <= 1.0
+    lo, hi = doc["scan_range_n"]
+    assert lo <= doc["lowest_regular_aligned_n"] <= hi
+
+
+def _sigma_e(doc):
+    # HY51 (sigma = 0.2) is stable and the boundary lies just above it
+    assert doc["hy51_stable"] and 0.2 < doc["sigma_crit_at_hy51_e"] < 0.3
+    lo, hi = doc["sigma_crit_bracket"]
+    assert lo <= doc["sigma_crit_at_hy51_e"] <= hi and hi - lo < 0.01
+    assert 0.0 < doc["stable_fraction"] < 1.0
+
+
+def _euler3d(doc):
+    assert doc["stable"] and doc["omega3_libration_n"] < 0.1 and doc["pitch_libration_rad"] < 0.1
+
+
+def _captures(doc):
+    parts = doc["fraction_captured"] + doc["fraction_left_table"] + doc["fraction_max_orbits"]
+    assert parts == pytest.approx(1.0)
+    assert 0.0 <= doc["regular_fraction"] <= doc["fraction_captured"] + 1e-12
+    assert doc["omega_max_n"] < 1200 and doc["table_rms_error_high_n"] < 1e-3
+
+
+def _explore(doc):
+    assert doc["kind"] == "regular" and doc["commensurability"] == "964:1"
+
+
+CHECKS = {"switching": _switching, "jumping": _jumping, "island964": _island964,
+          "chain": _chain, "atlas": _atlas, "sigma_e": _sigma_e, "euler3d": _euler3d,
+          "captures": _captures, "explore": _explore}
+
+
+# ------------------------------------------------------------------------------ tests
+
+def test_every_section_has_a_notebook_a_study_and_checks():
+    notebooks = {p.stem for p in NOTEBOOK_DIR.glob("*.py")}
+    assert notebooks == set(pipeline.NOTEBOOKS), "a notebook the pipeline does not run"
+    for s in pipeline.NOTEBOOKS:
+        study = importlib.import_module(f"hy51lib.studies.{s}")
+        assert callable(study.compute) and callable(study.validate), s
+        assert (ROOT / "tests" / "studies" / f"test_study_{s}.py").exists(), s
+        assert s in yaml.safe_load((NOTEBOOK_DIR / "ci.yaml").read_text()), \
+            f"{s} has no CI parameters"
+        assert s in REQUIRED and s in CHECKS, s
+
+
+def _code_lines(path):
+    """Lines of code in the code cells of a jupytext percent notebook (no blanks, no
+    comments, not the ``parameters`` cell, which is data)."""
+    n, in_code = 0, False
+    for line in path.read_text().splitlines():
+        if line.startswith("# %%"):
+            in_code = "[markdown]" not in line and "parameters" not in line
+            continue
+        s = line.strip()
+        if in_code and s and not s.startswith("#"):
+            n += 1
+    return n
+
+
+@pytest.mark.parametrize("section", pipeline.NOTEBOOKS)
+def test_notebook_is_thin(section):
+    # narrative, parameters, one call into the study, plots, save
+    src = (NOTEBOOK_DIR / f"{section}.py").read_text()
+    assert _code_lines(NOTEBOOK_DIR / f"{section}.py") <= 165
+    assert "study.validate(" in src or f"{section}.validate(" in src
+    assert src.count(".compute(") == 1 or section == "explore"
+    assert "/work/" not in src and "..".__add__("/shared") not in src
+
+
+@pytest.mark.notebook
+@pytest.mark.parametrize("section", pipeline.NOTEBOOKS)
+def test_notebook_runs_in_ci_mode(section):
+    out = pipeline.execute(section, "ci", root=ROOT)
+    assert out.exists()
+    doc = json.loads((ROOT / "results" / "ci" / f"{section}.json").read_text())
+    assert doc["mode"] == "ci"
+    missing = [k for k in REQUIRED[section] if k not in doc]
+    assert not missing, f"{section}.json lacks {missing}"
+    figs = list((ROOT / "results" / "ci" / "figures").glob(f"{section}-*.png"))
+    assert figs, f"no figure written by {section}"
+    CHECKS[section](doc)
+    # output hygiene: no absolute paths of this machine, no frozen progress bars, no reprs
+    text = out.read_text()
+    assert str(ROOT) not in text and "/tmp/" not in text
+    streams = "".join(str(o.get("text", "")) for c in json.loads(text)["cells"]
+                      for o in c.get("outputs", []))
+    assert "\r" not in streams and "it/s]" not in streams, "a progress bar in the outputs"
+    for bad in ("<Figure size", "PosixPath(", "np.float64(", "<matplotlib."):
+        assert bad not in text, f"{section}: {bad} in an output"
+
+
+#: One wrong parameter per notebook (type or range), and the name the error must carry.
+BAD = {"switching": ("n_orbits", 2.5), "jumping": ("n_orbits", -5), "island964": ("n_trials", -5),
+       "chain": ("n_orbits", "many"), "atlas": ("scan_step", 0.0), "sigma_e": ("n_sigma", 1.5),
+       "euler3d": ("n_orbits", 0.5), "captures": ("n_trials", -5), "explore": ("sigma", 1.5)}
+
+
+@pytest.mark.notebook
+@pytest.mark.parametrize("section", pipeline.NOTEBOOKS)
+def test_bad_parameter_stops_before_anything_is_written(section, tmp_path, monkeypatch):
+    # A copy of the project's notebooks in an empty root: after the failed run nothing
+    # may exist there but the executed (failed) notebook itself.
+    shutil.copytree(NOTEBOOK_DIR, tmp_path / "notebooks")
+    shutil.copytree(ROOT / "reference", tmp_path / "reference")
+    monkeypatch.setenv("HY51_ROOT", str(tmp_path))
+    name, value = BAD[section]
+    with pytest.raises(Exception) as exc:
+        pipeline.execute(section, "ci", extra={name: value}, root=tmp_path)
+    assert "ValueError" in str(exc.value) and name in str(exc.value)
+    written = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")
+                     if p.is_file() and not p.is_relative_to(tmp_path / "notebooks")
+                     and not p.is_relative_to(tmp_path / "reference")
+                     and p.suffix != ".ipynb")
+    assert not written, f"{section} wrote {written} before validating"
+    assert not (tmp_path / ".cache").exists() or not any((tmp_path / ".cache").rglob("*.*"))
+
+
+def test_code_line_counter(tmp_path):
+    # The counter behind test_notebook_is_thin, on a known text.
+    p = tmp_path / "sample.py"
+    p.write_text("# %% [markdown]\n# text\nx = 1\n# %% tags=[\"parameters\"]\nn = 5\n"
+                 "# %%\n# comment\n\nx = 1\ny = 2\n# %%\nz = 3\n")
+    assert _code_lines(p) == 3

@@ -50,6 +50,7 @@ def _scipy_time_domain(theta0, w0, body, rtol=1e-13):
     return sol.y[0, -1], sol.y[1, -1] / n
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("theta0, w0", [(0.8, 30.0), (math.pi, 964.0)])
 def test_one_orbit_against_scipy_dop853_in_time(theta0, w0):
     th, om = planar.aphelion_section(theta0, w0, 1)

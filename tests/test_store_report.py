@@ -102,3 +102,28 @@ def test_reference_file_is_consistent():
         assert r.get("compare", "abs") in kinds
         if r.get("compare", "abs") in ("abs", "rel", "factor"):
             assert "tolerance" in r, r
+        # What the paper does not state has no paper value, and nothing to compare with;
+        # a stated value shown only for information says why it is not compared.
+        if r.get("paper") is None:
+            assert r.get("compare") == "info", r["key"]
+        elif r.get("compare") == "info":
+            assert r.get("note"), r["key"]
+    keys = [(r["section"], r["key"]) for r in rows]
+    assert len(keys) == len(set(keys)), "a quantity listed twice"
+
+
+def test_every_differing_row_has_a_note():
+    # A "differs" in the committed table must say why (the companion explains, never hides).
+    rows = report.reproduction_table()
+    bare = [r["key"] for r in rows if r["status"] == "differs" and not r.get("note")]
+    assert not bare, f"rows that differ without a note: {bare}"
+
+
+def test_bounds_are_compared_as_bounds(tmp_path):
+    rows = [{"section": "s", "key": "x", "where": "-", "quantity": "q", "paper": 0.17,
+             "compare": "at_most"},
+            {"section": "s", "key": "y", "where": "-", "quantity": "q", "paper": 0.2,
+             "compare": "at_least"}]
+    root = _mini_root(tmp_path, rows, {"s": {"x": 0.08, "y": 0.19}})
+    table = {r["key"]: r["status"] for r in report.reproduction_table(root)}
+    assert table == {"x": "agrees", "y": "differs"}

@@ -127,7 +127,7 @@ def test_subsample_and_pickle():
 # --------------------------------------------------------------------------- direct integration
 
 def test_definitions_by_direct_integration():
-    """dω and δφ of the table are those of PHYSICS.md, and π-periodic in φ."""
+    """dω and δφ of the table are those of docs/physics.md, and π-periodic in φ."""
     w, phi = 964.0, 0.8
     dw, dp = tables.direct([w, w], [phi, phi + math.pi])
     p = planar.kernel_params(HY51)

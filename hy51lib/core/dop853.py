@@ -31,7 +31,7 @@ __all__ = ["make_dop853", "STATUS_OK", "STATUS_MAX_STEPS", "STATUS_STEP_UNDERFLO
            "STATUS_NONFINITE", "status_message", "INTEGRATOR_VERSION"]
 
 #: Version of the package's integrator kernels (this DOP853 core and the planar Taylor
-#: kernel, ``taylor.TAYLOR_VERSION``), bumped whenever a change can alter results;
+#: kernel, ``core.taylor.TAYLOR_VERSION``), bumped whenever a change can alter results;
 #: every cache key includes it.  tests/test_planar.py checks that it names the Taylor one.
 INTEGRATOR_VERSION = "dop853-2+taylor-f-1"
 

@@ -109,7 +109,7 @@ def integrate_stops_3d(y0, E0, E_stops, p, rtol, atol, max_steps, out):
     Returns
     -------
     status, n_done, n_steps : int
-        ``STATUS_OK`` or an error code (``integrate.status_message``), rows of ``out``
+        ``STATUS_OK`` or an error code (``core.dop853.status_message``), rows of ``out``
         filled, steps taken (accepted and rejected).
     """
     n = 8

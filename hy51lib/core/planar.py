@@ -72,7 +72,7 @@ _dop853_planar = make_dop853(planar_rhs, planar_step_limit)
 def integrate_stops(theta0, w0, E0, E_stops, p, rtol, atol, max_steps, out):
     """Integrate the planar equation from (theta0, w0) at E0 and record at each stop.
 
-    The default kernel: ``taylor.taylor_stops`` with tolerance ``rtol`` (``atol`` is
+    The default kernel: ``core.taylor.taylor_stops`` with tolerance ``rtol`` (``atol`` is
     not used: the Taylor step criterion is relative to max(1, |w|)).  Arguments and
     returns as in ``integrate_stops_dop853``.
     """

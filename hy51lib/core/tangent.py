@@ -156,7 +156,7 @@ def make_gali2(step):
         Returns
         -------
         status : int
-            0, or the step's error code (``integrate.status_message``).
+            0, or the step's error code (``core.dop853.status_message``).
         count : int
             Iterations done: the first k with GALI(2) < threshold, else ``max_iter``
             (or the last good iteration on error).
@@ -290,7 +290,7 @@ def shadow_lyapunov(theta0, w0, p, n_orbits, d0, rtol, atol, logs):
     The shadow starts ``d0`` away along (1, 1)/sqrt(2) in (theta, w) and is pulled back
     to distance ``d0`` along the current separation after every orbit.  Both runs use
     ``planar.one_orbit``, the default plain kernel (the adaptive Taylor series of
-    ``hy51lib.taylor``), with tolerance ``rtol``: another integrator than the tangent
+    ``hy51lib.core.taylor``), with tolerance ``rtol``: another integrator than the tangent
     system's DOP853, so the two estimates share no code but the equation.
     """
     th = theta0

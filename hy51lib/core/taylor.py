@@ -1,6 +1,6 @@
 """Hand-written adaptive Taylor-series integrator for the planar spin equation.
 
-The equation is that of ``hy51lib.planar`` (PHYSICS.md, planar model).  With
+The equation is that of ``hy51lib.planar`` (docs/physics.md, planar model).  With
 w = omega / n, E the eccentric anomaly, rho = r/a = 1 - e cos E,
 x = cos E - e, s = sqrt(1-e^2) sin E:
 
@@ -55,7 +55,7 @@ aphelion is computed as
 (1-e) + e sin^2 f / (1 - cos f) to avoid cancellation, and the low-order
 coefficients of q^2 as products of those of q.
 
-Status codes are those of ``hy51lib.integrate`` (``STATUS_OK`` etc.).
+Status codes are those of ``hy51lib.core.dop853`` (``STATUS_OK`` etc.).
 """
 import math
 
@@ -196,7 +196,7 @@ def taylor_stops_order(theta0, w0, E0, E_stops, p, tol, order, max_steps, out):
     Returns
     -------
     status, n_done, n_steps : int
-        Status code (``hy51lib.integrate``), rows of ``out`` filled, steps taken.
+        Status code (``hy51lib.core.dop853``), rows of ``out`` filled, steps taken.
     """
     e = p[0]
     beta = p[2]
@@ -443,7 +443,7 @@ def taylor_stops(theta0, w0, E0, E_stops, p, tol, max_steps, out):
     Returns
     -------
     status, n_done, n_steps : int
-        Status code (``hy51lib.integrate``), rows of ``out`` filled, steps taken.
+        Status code (``hy51lib.core.dop853``), rows of ``out`` filled, steps taken.
     """
     return taylor_stops_order(theta0, w0, E0, E_stops, p, tol, default_order(tol),
                               max_steps, out)

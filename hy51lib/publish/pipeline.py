@@ -23,15 +23,17 @@ from pathlib import Path
 from ..run.paths import folders, project_root, relative
 from .report import write_reproduction
 
-__all__ = ["SECTIONS", "ci_parameters", "execute", "main"]
+__all__ = ["SECTIONS", "NOTEBOOKS", "available_sections", "ci_parameters", "execute", "main"]
 
 #: The paper's sections, in the order their notebooks run.
 SECTIONS = ("switching", "jumping", "island964", "chain", "atlas", "sigma_e", "euler3d", "captures")
+#: Every notebook the pipeline runs: the sections, then the explorer for readers.
+NOTEBOOKS = SECTIONS + ("explore",)
 
 
 def available_sections(root=None):
     root = Path(root) if root is not None else project_root()
-    return [s for s in SECTIONS if (root / "notebooks" / f"{s}.py").exists()]
+    return [s for s in NOTEBOOKS if (root / "notebooks" / f"{s}.py").exists()]
 
 
 def ci_parameters(section, root=None) -> dict:
@@ -78,8 +80,24 @@ def execute(section, mode="paper", extra=None, root=None, log_output=False):
                             kernel_name="python3", log_output=log_output, progress_bar=False)
     finally:
         src_ipynb.unlink(missing_ok=True)
+        _relative_metadata(out, section, root)
     print(f"[{mode}] {section}: {time.perf_counter() - t0:.1f} s -> {relative(out, root)}")
     return out
+
+
+def _relative_metadata(path, section, root):
+    """Papermill records the absolute input and output paths of a run in the notebook's
+    metadata; a committed notebook must hold no path of the machine it ran on."""
+    import json
+    if not path.exists():
+        return
+    nb = json.loads(path.read_text())
+    pm_meta = nb.get("metadata", {}).get("papermill")
+    if not pm_meta:
+        return
+    pm_meta["input_path"] = f"notebooks/{section}.py"
+    pm_meta["output_path"] = relative(path, root)
+    path.write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
 
 
 def _parse_kv(items):

@@ -108,7 +108,7 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
         ``job_key`` (which must capture every input that changes the results),
         ``fn``'s qualified name, the number of tasks and the batch size.
     job_key : object, optional
-        Hashable description of the job (see ``store.stable_hash``); required with
+        Hashable description of the job (see ``run.store.stable_hash``); required with
         ``checkpoint_dir``.
     batch_size : int, optional
         Tasks per batch (default: about 8 batches per worker).

@@ -1,40 +1,13 @@
 """The peer integrator: heyoka.py Taylor integrators of our equations, for tests and benchmarks.
 
-Independent references, written from the equations (PHYSICS.md) and not from our kernels:
+Independent references, written from the equations (docs/physics.md) and not from our kernels:
 one place builds each system, so the tests and the benchmarks compare against the same
 thing.  heyoka.py is an optional dependency (extras ``test`` and ``bench``), imported here
-only when a builder is called.  ``best_of_interleaved`` times a kernel and its peers in
-the same process, fairly.
+only when a builder is called.  Timings against them use ``run.timing.best_of_interleaved``.
 """
 import math
-import time
 
-__all__ = ["heyoka_planar", "heyoka_euler3d", "best_of_interleaved"]
-
-
-def best_of_interleaved(fns, repeat=7):
-    """Best wall time (s) of each function over ``repeat`` rounds that run them in turn.
-
-    Interleaving makes a burst of other load on a shared machine hit every contender
-    alike, and the best of the rounds is the least disturbed one.
-
-    Parameters
-    ----------
-    fns : sequence of callables taking no argument
-    repeat : int
-        Rounds (>= 1).
-
-    Returns
-    -------
-    list of float, one per function.
-    """
-    best = [math.inf] * len(fns)
-    for _ in range(repeat):
-        for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            fn()
-            best[i] = min(best[i], time.perf_counter() - t0)
-    return best
+__all__ = ["heyoka_planar", "heyoka_euler3d"]
 
 
 def heyoka_planar(e, sigma, tol=1e-15, fp_type=None):

@@ -1,0 +1,30 @@
+"""Fair timings in one process: a kernel and its peers, interleaved, best of rounds."""
+import math
+import time
+
+__all__ = ["best_of_interleaved"]
+
+
+def best_of_interleaved(fns, repeat=7):
+    """Best wall time (s) of each function over ``repeat`` rounds that run them in turn.
+
+    Interleaving makes a burst of other load on a shared machine hit every contender
+    alike, and the best of the rounds is the least disturbed one.
+
+    Parameters
+    ----------
+    fns : sequence of callables taking no argument
+    repeat : int
+        Rounds (>= 1).
+
+    Returns
+    -------
+    list of float, one per function.
+    """
+    best = [math.inf] * len(fns)
+    for _ in range(repeat):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return best

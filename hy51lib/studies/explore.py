@@ -1,0 +1,105 @@
+"""The explorer: one start (θ0, ω0) of a body (σ, e), by direct integration and by the fast map.
+
+``compute`` is the callback behind the widgets of ``notebooks/explore.py``: it integrates
+the aphelion (and perihelion) section of the planar equation, iterates the fast map
+from the same start when a table of that body is at hand (tables are built once per
+body, minutes of direct integration, so the explorer never builds one on a click), and
+names the resonance kind with ``classify``.  Tested in
+``tests/studies/test_study_explore.py``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import classify, fastmap, planar, tables
+from .._validate import check_int, check_real
+from ..body import HY51
+from ..run.paths import check_mode
+
+__all__ = ["DEFAULTS", "validate", "body_of", "cached_table", "compute"]
+
+#: The paper's body and the 964:1 island's centre (θ_ap = π, ω = 964 n).
+DEFAULTS = {"mode": "paper", "sigma": HY51.sigma, "e": HY51.e, "theta0": math.pi,
+            "omega0": 964.0, "n_orbits": 60}
+
+
+def validate(params):
+    """Check the explorer's parameters; return them with defaults filled in.
+
+    Raises ``ValueError`` naming the parameter and its range: ``sigma`` in (0, 1),
+    ``e`` in [0, 0.999], ``theta0`` finite (rad), ``omega0`` in [-2000, 2000] (units of n),
+    ``n_orbits`` an integer in [5, 5000] (the classifier needs >= 4 orbits), ``mode``
+    in ("paper", "ci").
+    """
+    unknown = set(params) - set(DEFAULTS)
+    if unknown:
+        raise ValueError(f"unknown parameters {sorted(unknown)}; expected {sorted(DEFAULTS)}")
+    p = {**DEFAULTS, **params}
+    return {"mode": check_mode(p["mode"]),
+            "sigma": check_real("sigma", p["sigma"], 0.0, 1.0, lo_open=True, hi_open=True),
+            "e": check_real("e", p["e"], 0.0, 0.999),
+            "theta0": check_real("theta0", p["theta0"]),
+            "omega0": check_real("omega0", p["omega0"], -2000.0, 2000.0),
+            "n_orbits": check_int("n_orbits", p["n_orbits"], 5, 5000)}
+
+
+def body_of(params):
+    """The body of the parameters: 2006 HY51's period, with their σ and e."""
+    return HY51.replace(sigma=params["sigma"], e=params["e"])
+
+
+def cached_table(params):
+    """The fast-map table of this body and mode if it is already cached, else None."""
+    body = body_of(params)
+    if not tables.table_path(params["mode"], body).exists():
+        return None
+    return tables.load_or_build(body, params["mode"], progress=False, verbose=False)
+
+
+def compute(params, table=None):
+    """Direct and fast-map sections from one start, and the classifier's verdict.
+
+    Parameters
+    ----------
+    params : dict
+        As returned by ``validate``.
+    table : tables.Table, optional
+        The fast map to iterate (default: ``cached_table(params)``); ignored when its
+        body differs from the parameters' or the start lies outside it.
+
+    Returns
+    -------
+    dict
+        ``theta_ap``, ``omega_ap`` (shape (n_orbits + 1,): θ_ap mod π in rad, ω_ap in
+        units of n, by direct integration), ``label``, ``kind``, ``commensurability``
+        (the classifier's verdict), ``omega_mean_n``, ``omega_spread_n``, and
+        ``map_theta_ap``, ``map_omega_ap`` (the fast map from the same start; None when
+        no table applies) with ``map_note`` saying which.
+    """
+    params = validate(params)
+    body = body_of(params)
+    th, om, thp, omp = planar.aphelion_section(params["theta0"], params["omega0"],
+                                               params["n_orbits"], body, perihelia=True)
+    verdict = classify.classify(th, om, thp, omp)
+    out = {"theta_ap": np.mod(th, math.pi), "omega_ap": om, "label": verdict.label,
+           "kind": verdict.kind, "commensurability": verdict.commensurability,
+           "omega_mean_n": float(np.mean(om)), "omega_spread_n": float(np.ptp(om)),
+           "map_theta_ap": None, "map_omega_ap": None}
+    if table is None:
+        table = cached_table(params)
+    if table is None:
+        out["map_note"] = (f"no fast-map table cached for sigma={params['sigma']:g}, "
+                           f"e={params['e']:g} (tables.load_or_build builds one)")
+    elif table.body != body:
+        out["map_note"] = "the table given is of another body"
+    elif not table.omega_min <= params["omega0"] <= table.omega_max:
+        out["map_note"] = (f"omega0 outside the table ({table.omega_min:g} to "
+                           f"{table.omega_max:g} n)")
+    else:
+        mt, mo, _ = fastmap.iterate(table, params["theta0"], params["omega0"],
+                                    params["n_orbits"])
+        out["map_theta_ap"], out["map_omega_ap"] = mt, mo
+        out["map_note"] = f"fast map of the {params['mode']}-mode table"
+    return out

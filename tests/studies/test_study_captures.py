@@ -1,0 +1,196 @@
+"""hy51lib.studies.captures: parameter checks, the statistics of one ensemble, and a
+small end-to-end run on a real (direct-integration) table around the 964 n resonances."""
+import math
+
+import numpy as np
+import pytest
+
+from hy51lib import HY51, classify
+from hy51lib.studies import captures as study
+from hy51lib.tables import Band, GridSpec, Table, build
+
+# --------------------------------------------------------------------------- validate
+
+
+@pytest.mark.parametrize("bad, name", [
+    (dict(n_trials=-5), "n_trials"),
+    (dict(n_trials=2.5), "n_trials"),
+    (dict(max_orbits=True), "max_orbits"),
+    (dict(sigma=1.5), "sigma"),
+    (dict(sigma=0.0), "sigma"),
+    (dict(mode="fast"), "mode"),
+    (dict(master_seed=-1), "master_seed"),
+    (dict(band_n=0.0), "band_n"),
+    (dict(keep=3), "keep"),
+    (dict(quiet_orbits=0), "quiet_orbits"),
+    (dict(omega0_range=[970.0, 0.0]), "omega0_range"),
+    (dict(omega0_range=[0.0, 5000.0]), "omega0_range"),
+    (dict(fidelity_range=[15.0]), "fidelity_range"),
+    (dict(classify_theta_concentration=1.5), "classify_theta_concentration"),
+    (dict(confirm_margin_n=float("nan")), "confirm_margin_n"),
+    (dict(convergence_levels=[[[0, 1], [1, 1]]]), "convergence_levels"),
+    (dict(convergence_levels=[[[1, 1], [1]]]), "convergence_levels"),
+    (dict(bootstrap=0), "bootstrap"),
+    (dict(n_workers=-1), "n_workers"),
+    (dict(n_trails=5), "n_trails"),
+])
+def test_validate_rejects(bad, name):
+    with pytest.raises(ValueError, match=name):
+        study.validate(bad)
+
+
+def test_validate_defaults_and_normalisation():
+    p = study.validate({})
+    assert p == study.validate(study.DEFAULTS)
+    assert p["max_orbits"] == 250_000_000 and p["n_trials"] == 512
+    q = study.validate(dict(mode="ci", max_orbits=1e7, omega0_range=[0, 970]))
+    assert isinstance(q["max_orbits"], int) and q["omega0_range"] == [0.0, 970.0]
+    assert all(isinstance(x, float) for x in q["omega0_range"])
+
+
+# --------------------------------------------------------------------------- statistics
+
+
+def _walks(onsets, reasons, omegas):
+    n = len(onsets)
+    return {"trial": np.arange(n), "reason": np.array(reasons),
+            "capture_orbit": np.array(onsets, dtype=np.int64),
+            "theta": np.linspace(0.1, 4.0, n), "omega": np.array(omegas, dtype=float),
+            "omega_min": np.array(omegas) - 1.0, "omega_max": np.array(omegas) + 1.0}
+
+
+def _row(kind, w, order=1, orientation="aligned"):
+    return {"kind": kind, "classified": kind, "orientation": orientation,
+            "commensurability": f"{int(round(w * order))}:{order}", "order": order,
+            "omega_mean": w, "omega_spread": 0.01, "mean_spin": w, "label": kind}
+
+
+def test_statistics_against_hand_computation():
+    # 5 trials: captured at 100, 300 (regular), 200 (low end), two not captured
+    walks = _walks([100, 300, 200, -1, -1],
+                   ["captured", "captured", "captured", "max_orbits", "left_table"],
+                   [992.0, 963.5, 0.2, 500.0, 1200.0])
+    rows = [_row("regular", 992.0), _row("regular", 963.5, order=2, orientation="sidewise"),
+            _row("low_end", 0.2), None, None]
+    st = study.statistics(walks, rows, n_bootstrap=200)
+    assert st["fraction_captured"] == 0.6
+    assert st["fraction_left_table"] == st["fraction_max_orbits"] == 0.2
+    # inverted CDF over [100, 200, 300, inf, inf]: observed values, None among the uncaptured
+    assert st["capture_orbits_q25"] == 200.0 and st["capture_orbits_q50"] == 300.0
+    assert st["capture_orbits_q90"] is None
+    assert st["regular_fraction"] == 0.4 and st["low_end_fraction"] == 0.2
+    assert st["regular_capture_orbits_median"] == 100.0
+    assert st["regular_kappa1_fraction"] == 0.5 and st["regular_aligned_fraction"] == 0.5
+    assert st["lowest_regular_state_n"] == 963.5
+    assert st["lowest_regular_commensurability"] == "1927:2"
+    assert st["regular_fraction_of_captured"] == pytest.approx(2 / 3)
+    assert st["end_states"]["omega_ap_n"] == [992.0, 963.5, 0.2]
+    assert all(0 <= t < math.pi for t in st["end_states"]["theta_ap_rad"])
+    lo, hi = st["capture_orbits_q25_ci"]
+    assert lo <= st["capture_orbits_q25"] and (hi is None or hi >= st["capture_orbits_q25"])
+    # the same seed gives the same intervals; without checks no ode_/escape keys
+    assert study.statistics(walks, rows, n_bootstrap=200) == st
+    assert "ode_confirmed_fraction" not in st
+
+
+def test_bootstrap_interval_covers_the_quantile():
+    rng = np.random.default_rng(5)
+    x = rng.exponential(1e6, 400)
+    lo, hi = study.bootstrap_ci(x, 0.5, 500, np.random.default_rng(1))
+    med = study.quantile(x, 0.5)
+    assert lo < med < hi
+    # half-width of a median of an exponential sample: ~ 1.96 * 1e6 / sqrt(400) ≈ 1e5
+    assert 2e4 < (hi - lo) / 2 < 3e5
+    assert study.bootstrap_ci(np.zeros(0), 0.5, 10, np.random.default_rng(1)) == [None, None]
+
+
+# --------------------------------------------------------------------------- end to end
+
+SMALL = dict(mode="ci", n_trials=10, max_orbits=300_000, omega0_range=[956.0, 974.0],
+             quiet_orbits=20_000, keep=400, group_size=4, confirm_orbits=40,
+             continue_orbits=50_000, low_end_runs=1, low_end_orbits=30, fidelity_points=4,
+             fidelity_range=[957.0, 973.0], convergence_trials=4, convergence_max_orbits=300_000,
+             convergence_levels=[[[1], [2]]], bootstrap=100, n_workers=2)
+
+
+@pytest.fixture(scope="module")
+def small_table():
+    """A real table of the one-orbit map, 955–975 n (1 n × 12 φ, 252 direct orbits)."""
+    spec = GridSpec((Band(955.0, 975.0, 1.0, 12),), rtol=1e-10, atol=1e-10)
+    return build(spec, HY51, n_workers=2, progress=False)
+
+
+@pytest.fixture(scope="module")
+def run(small_table, tmp_path_factory):
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("HY51_ROOT", str(tmp_path_factory.mktemp("root")))
+        yield study.compute(SMALL, table=small_table), small_table
+
+
+def test_small_run_science(run):
+    res, table = run
+    R = res["results"]
+    assert R["n_trials"] == 10
+    assert R["fraction_captured"] + R["fraction_left_table"] + R["fraction_max_orbits"] == 1.0
+    assert R["fraction_captured"] > 0                 # walks near 964 n find the islands
+    named = R["regular_fraction"] + R["switching_fraction"] + R["jumping_fraction"]
+    assert named + R["unclassified_fraction"] + R["low_end_fraction"] == pytest.approx(
+        R["fraction_captured"])
+    # every captured state is a genuine resonance: its mean spin is its p:q
+    for r in res["census"]:
+        if r and r["kind"] == "regular":
+            p, q = map(int, r["commensurability"].split(":"))
+            assert abs(r["omega_mean"] - p / q) < 0.05
+            assert q == r["order"] and 955.0 < r["omega_mean"] < 975.0
+    # ... named alike by the classifier called directly on the stored last states
+    w = res["walks"]
+    for i, r in enumerate(res["census"]):
+        if r:
+            ok = np.isfinite(w["last_theta"][i])
+            c = classify.classify(w["last_theta"][i][ok], w["last_omega"][i][ok],
+                                  theta_concentration=0.5)
+            assert (c.kind, c.commensurability) == (r["classified"], r["commensurability"])
+    # regular states of the map are regular states of the ODE (direct integration)
+    cap = np.nonzero(w["reason"] == "captured")[0]
+    for j, i in enumerate(cap):
+        if res["kinds"][i] == "regular":
+            assert res["confirm"]["confirmed"][j]
+    if R["regular_fraction"]:
+        assert R["ode_confirmed_fraction_of_named"] == 1.0
+    # capture onset before the end of the walk; quantile intervals hold the estimate
+    for i in cap:
+        assert 0 <= w["capture_orbit"][i] <= w["n_orbits"][i] - SMALL["quiet_orbits"]
+    med, (lo, hi) = R["regular_capture_orbits_median"], R["regular_capture_orbits_median_ci"]
+    if med is not None:
+        assert lo <= med <= hi
+    # Fig. 1: the example is captured, its replay is strided and ends at the walk's end
+    ex = res["example"]
+    assert ex["captured"] and ex["k"][-1] <= ex["end"] and ex["k_zoom"][0] <= ex["onset"]
+    assert R["example_capture_orbits"] == ex["onset"]
+    # the table is accurate at these spins and nearly area-preserving
+    assert R["table_rms_error_n"] < 1e-2
+    conv = res["convergence"]
+    assert conv[0]["area_error_rms_high"] < 1e-2
+    assert conv[1]["n_points"] == 21 * 6 and conv[1]["rms_n"] > conv[0]["rms_n"]
+    assert R["escaped_after_capture_fraction"] is not None
+    assert R["direct_low_end_omega_min_n"] < 14.0
+
+
+def test_walks_independent_of_workers_and_cache(run, tmp_path):
+    res, table = run
+    p = study.validate(SMALL)
+    a = study.run_walks(table, 4, 300_000, p, tmp_path / "a", 1)
+    b = study.run_walks(table, 4, 300_000, p, tmp_path / "b", 2)
+    for k in ("theta", "omega", "n_orbits", "capture_orbit", "last_omega"):
+        np.testing.assert_array_equal(a[k], b[k])
+        np.testing.assert_array_equal(a[k], res["walks"][k][:4])
+
+
+def test_compute_rejects_a_foreign_table(tmp_path, monkeypatch):
+    monkeypatch.setenv("HY51_ROOT", str(tmp_path))
+    spec = GridSpec((Band(955.0, 975.0, 1.0, 8),))
+    t = Table.from_function(spec, lambda W, P: (0 * W, 0 * W), HY51.replace(sigma=0.3))
+    with pytest.raises(ValueError, match="sigma"):
+        study.compute(SMALL, table=t)
+    with pytest.raises(ValueError, match="n_trials"):
+        study.compute(dict(SMALL, n_trials=0), table=t)

@@ -8,7 +8,11 @@ is integrated together with two copies of its tangent (variational) equations
 
     d(dtheta)/dE = rho dw,    d(dw)/dE = -3 sigma cos 2(theta - f) / rho^2 dtheta,
 
-a 6-component system, with the same DOP853 stepper (``core.dop853.make_dop853``).
+a 6-component system, with the same DOP853 stepper (``core.dop853.make_dop853``), or
+(``method="taylor"``) with the adaptive Taylor series of the same system in the true
+anomaly (``core.taylor_tangent``: about 4x faster than DOP853 at 964 n and more
+accurate, ``benchmarks/bench_gali.py``; on the σ–e grid its verdicts equal DOP853's,
+``benchmarks/bench_gali_verdicts.py``).
 The two deviation vectors start orthonormal in a random (seeded) orientation and
 are renormalised to unit length at every aphelion; GALI(2) there is the area of the
 parallelogram of the two *unit* vectors, |det[w1_hat w2_hat]| (Skokos, Bountis &
@@ -30,7 +34,8 @@ Two levels, as in ChaosTools.jl:
   at the aphelia and the orbit count at which it fell below the threshold.
 * ``gali2_orbits(theta0, w0, p, max_orbits, threshold, phi, rtol, atol)`` is the
   jitted (``nogil``) kernel for loops over many initial conditions: it stops at the
-  first aphelion below the threshold and returns only (status, count, value).
+  first aphelion below the threshold and returns only (status, count, value);
+  ``gali2_orbits_taylor`` (same signature) is the same on the Taylor kernel.
 
 The GALI loop itself is generic: ``make_gali2(step)`` builds it around any jitted
 one-step "map + tangent map" function, so the very same code runs on the planar
@@ -48,13 +53,16 @@ import math
 
 import numpy as np
 
-from ._validate import (check_body, check_finite, check_n_orbits, check_seed, check_start,
+from ._validate import (check_body, check_choice, check_finite, check_n_orbits, check_seed, check_start,
                         check_threshold, check_tol)
 from .bisect import bisect_boundary
 from .body import HY51, Body
 from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
 from . import planar
-from .core.tangent import (gali2_orbits, gali2_series, gali2_standard,
+from .core.taylor_tangent import DEFAULT_TOL as _TAYLOR_TANGENT_TOL
+from .core.taylor_tangent import TAYLOR_TANGENT_VERSION
+from .core.tangent import (gali2_orbits, gali2_orbits_taylor, gali2_series,
+                           gali2_series_taylor, gali2_standard,
                            make_gali2, shadow_lyapunov, tangent_orbits,
                            tangent_rhs)
 
@@ -65,9 +73,10 @@ DEFAULT_ATOL = planar.DEFAULT_ATOL
 
 __all__ = ["tangent_rhs", "make_gali2", "gali2_orbits", "gali2", "GaliResult",
            "tangent_map", "lyapunov_max", "standard_map_gali2", "standard_map_lyapunov",
-           "kernel_params", "orientation_from_seed", "gali2_count", "count_task",
-           "bisect_task", "GALI_VERSION", "KERNEL_VERSION", "DEFAULT_RTOL",
-           "DEFAULT_ATOL"]
+           "kernel_params", "method_tolerances", "orientation_from_seed", "gali2_count", "count_task",
+           "bisect_task", "GALI_VERSION", "KERNEL_VERSION", "TAYLOR_KERNEL_VERSION",
+           "kernel_version", "gali2_orbits_taylor", "GALI_METHODS", "DEFAULT_RTOL",
+           "DEFAULT_ATOL", "TAYLOR_TOL"]
 
 #: Bumped whenever a change here can change results (cache keys use it).
 GALI_VERSION = "gali2-2"
@@ -79,6 +88,34 @@ GALI_VERSION = "gali2-2"
 #: invalidate them.
 KERNEL_VERSION = next(part for part in INTEGRATOR_VERSION.split("+")
                       if part.startswith("dop853"))
+
+#: The kernel of ``method="taylor"``: the Taylor series of the state and tangent
+#: vectors (``core.taylor_tangent``).  Cache keys of Taylor GALI results use
+#: (GALI_VERSION, TAYLOR_KERNEL_VERSION) -- ``kernel_version("taylor")`` -- so they
+#: never collide with DOP853 results, whose keys are unchanged.
+TAYLOR_KERNEL_VERSION = TAYLOR_TANGENT_VERSION
+
+#: Integrators of the tangent system.
+GALI_METHODS = ("dop853", "taylor")
+
+#: Default tolerance of ``method="taylor"`` (that of the plain Taylor kernel).
+TAYLOR_TOL = _TAYLOR_TANGENT_TOL
+
+
+def kernel_version(method="dop853"):
+    """Version string of the integrator ``method`` uses, for cache keys."""
+    return {"dop853": KERNEL_VERSION,
+            "taylor": TAYLOR_KERNEL_VERSION}[check_choice("method", method, GALI_METHODS)]
+
+
+def method_tolerances(method, rtol, atol):
+    """Validated tolerances of ``method``, with its defaults for those not given (None)."""
+    method = check_choice("method", method, GALI_METHODS)
+    if rtol is None:
+        rtol = DEFAULT_RTOL if method == "dop853" else TAYLOR_TOL
+    if atol is None:
+        atol = DEFAULT_ATOL
+    return check_tol(rtol, atol)
 
 _TWO_PI = 2.0 * math.pi
 
@@ -192,7 +229,7 @@ def orientation_from_seed(seed):
 
 
 def gali2(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
-          rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+          rtol=None, atol=None, method="dop853"):
     """GALI(2) at successive aphelia of the planar spin, until it falls below a threshold.
 
     Parameters
@@ -209,8 +246,15 @@ def gali2(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
         Stop at the first aphelion where GALI(2) is below it, in [0, 1) (0: never stop).
     seed : int
         Seed (>= 0) of the random orientation of the initial orthonormal pair.
-    rtol, atol : float
-        Integrator tolerances (on the state and on the tangent vectors).
+    rtol, atol : float, optional
+        Integrator tolerances.  ``"dop853"``: on the state and on the tangent vectors,
+        default ``DEFAULT_RTOL``, ``DEFAULT_ATOL``.  ``"taylor"``: ``rtol`` is the
+        tolerance of the step rule (relative to max(1, |w|); default ``TAYLOR_TOL``)
+        and ``atol`` is not used.
+    method : {"dop853", "taylor"}
+        Integrator of the tangent system: DOP853 in E (``tangent_rhs``) or the Taylor
+        series in f (``core.taylor_tangent``; tested against heyoka.py's variational
+        system in ``tests/test_taylor_tangent.py``).
 
     Returns
     -------
@@ -230,12 +274,13 @@ def gali2(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
     max_orbits = check_n_orbits(max_orbits, "max_orbits", minimum=1)
     threshold = check_threshold(threshold)
     phi = orientation_from_seed(seed)
-    rtol, atol = check_tol(rtol, atol)
+    rtol, atol = method_tolerances(method, rtol, atol)
     p = kernel_params(body)
     series = np.full(max_orbits + 1, np.nan)
     lognorm = np.zeros(2)
-    status, count, g, steps = gali2_series(theta0, omega0, p, max_orbits, threshold, phi,
-                                            rtol, atol, series, lognorm)
+    run = gali2_series if method == "dop853" else gali2_series_taylor
+    status, count, g, steps = run(theta0, omega0, p, max_orbits, threshold, phi, rtol, atol,
+                                  series, lognorm)
     if status != STATUS_OK:
         raise RuntimeError(f"GALI(2) integration failed after {count} orbits: "
                            f"{status_message(status)}")
@@ -344,11 +389,12 @@ def lyapunov_max(theta0, omega0, n_orbits, body=HY51, method="shadow", d0=1e-7,
 # ------------------------------------------------------------ many initial conditions
 
 def gali2_count(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
-                phi=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+                phi=None, rtol=None, atol=None, method="dop853"):
     """Orbits for GALI(2) to fall below ``threshold`` (validated; no series kept).
 
-    Parameters are those of ``gali2``; ``phi`` (rad), when given, sets the orientation
-    of the initial orthonormal pair directly instead of ``seed``.
+    Parameters are those of ``gali2`` (``method``: ``gali2_orbits`` for ``"dop853"``,
+    ``gali2_orbits_taylor`` for ``"taylor"``); ``phi`` (rad), when given, sets the
+    orientation of the initial orthonormal pair directly instead of ``seed``.
 
     Returns
     -------
@@ -362,9 +408,10 @@ def gali2_count(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed
     max_orbits = check_n_orbits(max_orbits, "max_orbits", minimum=1)
     threshold = check_threshold(threshold)
     phi = orientation_from_seed(seed) if phi is None else check_finite("phi", phi)
-    rtol, atol = check_tol(rtol, atol)
-    status, count, g = gali2_orbits(theta0, omega0, kernel_params(body), max_orbits,
-                                    threshold, phi, rtol, atol)
+    rtol, atol = method_tolerances(method, rtol, atol)
+    kernel = gali2_orbits if method == "dop853" else gali2_orbits_taylor
+    status, count, g = kernel(theta0, omega0, kernel_params(body), max_orbits, threshold,
+                              phi, rtol, atol)
     if status != STATUS_OK:
         raise RuntimeError(f"GALI(2) integration failed after {count} orbits at e={body.e}, "
                            f"sigma={body.sigma}: {status_message(status)}")
@@ -379,13 +426,15 @@ def count_task(task):
     """``gali2_count`` for one grid point, for ``run.ensemble.run_tasks`` (any executor).
 
     ``task`` is a dict with ``sigma``, ``e`` and optionally ``period`` (days),
-    ``theta0``, ``omega0``, ``max_orbits``, ``threshold``, ``phi``, ``rtol``, ``atol``.
+    ``theta0``, ``omega0``, ``max_orbits``, ``threshold``, ``phi``, ``rtol``, ``atol``,
+    ``method`` (default ``"dop853"``; tolerances not given take the method's defaults).
     Returns ``(count, value)``.
     """
     return gali2_count(task.get("theta0", math.pi), task.get("omega0", 964.0), _task_body(task),
                        max_orbits=task.get("max_orbits", 100),
                        threshold=task.get("threshold", 1e-12), phi=task.get("phi", 0.0),
-                       rtol=task.get("rtol", DEFAULT_RTOL), atol=task.get("atol", DEFAULT_ATOL))
+                       rtol=task.get("rtol"), atol=task.get("atol"),
+                       method=task.get("method", "dop853"))
 
 
 def bisect_task(task):

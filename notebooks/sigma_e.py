@@ -28,8 +28,10 @@
 # e = 0.9684) just inside the stable side.
 #
 # **Computed here** (`hy51lib.studies.sigma_e`, through `hy51lib.gali`): the planar equation in the eccentric anomaly and
-# its tangent equations, a 6-component system integrated with the library's DOP853
-# stepper; GALI(2) = |det[ŵ₁ ŵ₂]| of the unit vectors at every aphelion, where the
+# its tangent equations, a 6-component system integrated by default with the
+# library's Taylor series of the state and tangent vectors (`gali_method = "taylor"`,
+# `hy51lib.core.taylor_tangent`; `"dop853"` selects the DOP853 stepper, whose orbit counts
+# are identical on a 10 × 10 subgrid, `benchmarks/bench_gali_verdicts.py`); GALI(2) = |det[ŵ₁ ŵ₂]| of the unit vectors at every aphelion, where the
 # vectors are renormalised.  The paper used ChaosTools.jl (Datseris 2018); this is the
 # same indicator with our own integrator.  On top of the map:
 #
@@ -66,7 +68,7 @@ boundary_steps = 3           # bisection halvings of the grid boundary in every 
 width_level = 20             # "below ~20 orbits": the chaotic end of the transition
 n_workers = 0                # threads (0: all cores)
 bench_orbits = 20            # orbits timed for ms per orbit
-gali_method = "dop853"       # integrator of the tangent system (sigma_e.GALI_METHODS)
+gali_method = "taylor"       # integrator of the tangent system: "taylor" or "dop853"
 
 # %%
 import time
@@ -123,12 +125,13 @@ SECTION = study.SECTION
 #
 # **Cost: one orbit with and without the tangent vectors**, timed on HY51 at 964 n
 # (best of seven, interleaved; `benchmarks/bench_gali.py` compares with heyoka's
-# Taylor integrator as well).  The tangent system runs on the DOP853 core and takes
+# Taylor integrator as well).  The DOP853 tangent system takes
 # exactly the steps of the plain DOP853 kernel (`planar.integrate_stops_dop853`; its
 # step-size control is set to see only the reference trajectory, `hy51lib/gali.py`),
 # so that ratio is the cost of six components against two per step.
 # `planar.integrate_stops`, the library's default plain kernel, is the adaptive Taylor
-# series (`hy51lib.core.taylor`), faster still.
+# series (`hy51lib.core.taylor`); the Taylor tangent kernel (the default here) adds the
+# two tangent vectors to it.
 #
 # **GALI(2) histories** on either side of the boundary (the right panel of the
 # transition figure below).
@@ -146,7 +149,8 @@ for name, key in (("stable fraction of the grid", "stable_fraction"),
                   ("HY51 orbit count", "hy51_count"),
                   ("transition width in σ", "transition_width_sigma"),
                   ("transition width in e", "transition_width_e"),
-                  ("ms per orbit, tangent (DOP853)", "ms_per_orbit_tangent"),
+                  ("ms per orbit, tangent (Taylor)", "ms_per_orbit_tangent_taylor"),
+                  ("ms per orbit, tangent (DOP853)", "ms_per_orbit_tangent_dop853"),
                   ("  ratio to plain DOP853", "tangent_cost_ratio_dop853"),
                   ("  ratio to plain Taylor", "tangent_cost_ratio")):
     print(f"{name:<32} {stats[key]:.6g}")

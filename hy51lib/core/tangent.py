@@ -11,7 +11,9 @@ import numpy as np
 from numba import njit
 
 from .dop853 import STATUS_NONFINITE, STATUS_OK, make_dop853
+from . import taylor_tangent
 from .planar import MAX_STEPS_PER_ORBIT, one_orbit, planar_step_limit
+from .taylor import default_order
 
 _TWO_PI = 2.0 * math.pi
 
@@ -263,6 +265,48 @@ def gali2_series(theta0, w0, p, max_orbits, threshold, phi, rtol, atol, series, 
     y, ctx = planar_start(theta0, w0, phi, rtol, atol)
     status, count, g = gali2_planar(y, p, ctx, max_orbits, threshold, series, lognorm)
     return status, count, g, ctx[5]
+
+
+# The same loop on the Taylor kernel of the state and tangent vectors (``method="taylor"``).
+gali2_taylor = make_gali2(taylor_tangent.orbit_step)
+
+
+@njit(cache=True, nogil=True)
+def taylor_start(theta0, w0, phi, tol):
+    """Start vector and context of ``gali2_taylor``: the state and an orthonormal pair at
+    angle ``phi`` (rad), the Taylor tolerance ``tol`` and its default order."""
+    y = np.empty(6)
+    y[0] = theta0 - _TWO_PI * math.floor(theta0 / _TWO_PI)
+    y[1] = w0
+    y[2] = math.cos(phi)
+    y[3] = math.sin(phi)
+    y[4] = -math.sin(phi)
+    y[5] = math.cos(phi)
+    ctx = taylor_tangent.make_context(-math.pi, tol, default_order(tol), MAX_STEPS_PER_ORBIT)
+    return y, ctx
+
+
+@njit(cache=True, nogil=True)
+def gali2_orbits_taylor(theta0, w0, p, max_orbits, threshold, phi, rtol, atol):
+    """``gali2_orbits`` on the Taylor kernel (``core.taylor_tangent``).
+
+    Same signature and returns as ``gali2_orbits``; ``rtol`` is the Taylor tolerance
+    (the order is ``taylor.default_order(rtol)``) and ``atol`` is not used (the step
+    rule is relative to max(1, |w|)).
+    """
+    y, ctx = taylor_start(theta0, w0, phi, rtol)
+    series = np.empty(0)
+    lognorm = np.zeros(2)
+    return gali2_taylor(y, p, ctx, max_orbits, threshold, series, lognorm)
+
+
+@njit(cache=True, nogil=True)
+def gali2_series_taylor(theta0, w0, p, max_orbits, threshold, phi, rtol, atol, series,
+                        lognorm):
+    """``gali2_series`` on the Taylor kernel (steps taken in the last slot)."""
+    y, ctx = taylor_start(theta0, w0, phi, rtol)
+    status, count, g = gali2_taylor(y, p, ctx, max_orbits, threshold, series, lognorm)
+    return status, count, g, ctx[4]
 
 
 @njit(cache=True, nogil=True)

@@ -154,7 +154,7 @@ def e_to_f(E, lam):
 
 
 @njit(cache=True, nogil=True, fastmath=_FM)
-def _ln_approx(x):
+def ln_approx(x):
     # ln x to ~1e-7 relative (frexp + atanh series): only the step size uses it, and
     # a step size accurate to 1e-7 is as good as an exact one.
     m, ex = math.frexp(x)
@@ -351,11 +351,11 @@ def taylor_stops_order(theta0, w0, E0, E_stops, p, tol, order, max_steps, out):
             e1 = max(abs(th[P - 1]), abs(w[P - 1]))
             e2 = max(abs(th[P]), abs(w[P]))
             lh = lnhmax
-            lts = lntol + _ln_approx(scale)
+            lts = lntol + ln_approx(scale)
             if e1 > 0.0:
-                lh = min(lh, (lts - _ln_approx(e1)) * ip1)
+                lh = min(lh, (lts - ln_approx(e1)) * ip1)
             if e2 > 0.0:
-                lh = min(lh, (lts - _ln_approx(e2)) * ip)
+                lh = min(lh, (lts - ln_approx(e2)) * ip)
             h = math.exp(lh)
             if not (h > 0.0):
                 # A NaN coefficient (non-finite state) makes lh NaN.

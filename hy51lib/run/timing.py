@@ -5,7 +5,7 @@ import time
 __all__ = ["best_of_interleaved"]
 
 
-def best_of_interleaved(fns, repeat=7):
+def best_of_interleaved(fns, repeat=7, clock=time.perf_counter):
     """Best wall time (s) of each function over ``repeat`` rounds that run them in turn.
 
     Interleaving makes a burst of other load on a shared machine hit every contender
@@ -16,6 +16,10 @@ def best_of_interleaved(fns, repeat=7):
     fns : sequence of callables taking no argument
     repeat : int
         Rounds (>= 1).
+    clock : callable, optional
+        The clock (s); ``time.thread_time`` measures the calling thread's CPU time
+        instead of the wall clock (every kernel timed here runs in the calling thread),
+        which an overloaded machine inflates far less.
 
     Returns
     -------
@@ -24,7 +28,7 @@ def best_of_interleaved(fns, repeat=7):
     best = [math.inf] * len(fns)
     for _ in range(repeat):
         for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
+            t0 = clock()
             fn()
-            best[i] = min(best[i], time.perf_counter() - t0)
+            best[i] = min(best[i], clock() - t0)
     return best

@@ -22,7 +22,6 @@ The notebook ``notebooks/sigma_e.py`` plots the result and saves it.
 """
 from __future__ import annotations
 
-import inspect
 import math
 import numbers
 import os
@@ -42,7 +41,7 @@ SECTION = "sigma_e"
 
 #: Integrators of the GALI(2) tangent system the study can ask ``hy51lib.gali`` for.
 #: Only DOP853 exists today; add a name here once gali implements it.
-GALI_METHODS = ("dop853",)
+GALI_METHODS = gali.GALI_METHODS
 
 #: The paper's parameters (those of the notebook's ``parameters`` cell).
 DEFAULTS = dict(
@@ -67,7 +66,7 @@ DEFAULTS = dict(
     width_level=20,              # "below ~20 orbits": the chaotic end of the transition
     n_workers=0,                 # threads (0: all cores)
     bench_orbits=20,             # orbits timed for ms per orbit
-    gali_method="dop853",        # integrator of the tangent system (GALI_METHODS)
+    gali_method="taylor",        # integrator of the tangent system (GALI_METHODS)
 )
 
 #: Names of ``boundary_kind`` / ``boundary_e_kind``: the boundary inside the line, the
@@ -75,7 +74,6 @@ DEFAULTS = dict(
 KIND_NAMES = {0: "inside", 1: "above", -1: "below"}
 
 # Whether hy51lib.gali takes a ``method`` (the integrator of the tangent system) yet.
-_GALI_TAKES_METHOD = "method" in inspect.signature(gali.gali2_count).parameters
 
 
 # ------------------------------------------------------------------------- parameters
@@ -148,17 +146,17 @@ def gali_options(params):
 
     The ONE place where ``gali_method`` reaches ``hy51lib.gali``: every task dict
     (``gali.count_task``, ``gali.bisect_task``) and every direct call (``gali2_count``,
-    ``gali2``) of this module gets these, and so does the cache key.  ``gali`` has one
-    integrator (DOP853) today and takes no ``method``, so nothing is passed (and the
-    cache keys stay those of before); once ``gali.gali2_count`` accepts ``method`` it is
-    passed on (``count_task``/``bisect_task`` must then read it from the task dict).
+    ``gali2``) of this module gets these.  ``"taylor"`` (the default) is the Taylor series
+    of the state and tangent vectors, ``"dop853"`` the DOP853 tangent integration; on a
+    10 × 10 subgrid of the paper's σ–e grid their orbit counts are identical
+    (``benchmarks/bench_gali_verdicts.py``).
 
     Returns
     -------
     dict
-        ``{}`` or ``{"method": params["gali_method"]}``.
+        ``{"method": params["gali_method"]}``.
     """
-    return {"method": params["gali_method"]} if _GALI_TAKES_METHOD else {}
+    return {"method": params["gali_method"]}
 
 
 # ------------------------------------------------------------------------- helpers
@@ -192,9 +190,9 @@ class _Setup:
         self.base = dict(period=HY51.period, theta0=p["theta0"], omega0=p["omega0"],
                          max_orbits=p["max_orbits"], threshold=p["threshold"], phi=self.phi,
                          rtol=p["rtol"], atol=p["atol"], **gali_options(p))
-        # gali.KERNEL_VERSION: the DOP853 part of INTEGRATOR_VERSION, the only kernel used.
+        # the version of the tangent integrator in use (DOP853 or Taylor)
         self.key = dict(section=SECTION, sigma=self.sig, e=self.ecc, **self.base,
-                        integrator=gali.KERNEL_VERSION, gali=gali.GALI_VERSION)
+                        integrator=gali.kernel_version(p["gali_method"]), gali=gali.GALI_VERSION)
         self.cache = paths.cache_folder(p["mode"], SECTION)
         self.ck = self.cache / "ck"
 
@@ -360,8 +358,8 @@ def _bench(s, timer):
 
     The tangent system takes exactly the steps of the plain DOP853 kernel (its step
     control sees only the reference trajectory), so that ratio is the cost of six
-    components against two per step.  The DOP853 tangent kernel is timed whatever
-    ``gali_method`` (the only one today).
+    components against two per step.  Both tangent kernels are timed whatever
+    ``gali_method``; ``ms_per_orbit_tangent`` is the one in use.
     """
     p, n = s.p, s.p["bench_orbits"]
     p_hy = gali.kernel_params(HY51)
@@ -381,11 +379,19 @@ def _bench(s, timer):
         assert gali.gali2_orbits(p["theta0"], p["omega0"], p_hy, n, 0.0, s.phi, p["rtol"],
                                  p["atol"])[0] == 0
 
-    fns = (run_plain, run_plain_dop853, run_tangent)
+    def run_tangent_taylor():
+        assert gali.gali2_orbits_taylor(p["theta0"], p["omega0"], p_hy, n, 0.0, s.phi,
+                                        p["rtol"], p["atol"])[0] == 0
+
+    fns = (run_plain, run_plain_dop853, run_tangent, run_tangent_taylor)
     for fn in fns:
         fn()   # compile or load from the cache
-    ms_plain, ms_dop, ms_tan = (1e3 * t / n for t in timer(fns))
+    ms_plain, ms_dop, ms_tan_dop, ms_tan_tay = (1e3 * t / n for t in timer(fns))
+    ms_tan = ms_tan_tay if p["gali_method"] == "taylor" else ms_tan_dop
     return {"ms_per_orbit_tangent": ms_tan,
+            "ms_per_orbit_tangent_dop853": ms_tan_dop,
+            "ms_per_orbit_tangent_taylor": ms_tan_tay,
+            "tangent_taylor_speedup_over_dop853": ms_tan_dop / ms_tan_tay,
             "ms_per_orbit_plain": ms_plain,
             "ms_per_orbit_plain_kernel": "planar.integrate_stops (Taylor)",
             "ms_per_orbit_plain_dop853": ms_dop,

@@ -7,7 +7,7 @@ only when a builder is called.  Timings against them use ``run.timing.best_of_in
 """
 import math
 
-__all__ = ["heyoka_planar", "heyoka_euler3d"]
+__all__ = ["heyoka_planar", "heyoka_planar_variational", "heyoka_euler3d"]
 
 
 def heyoka_planar(e, sigma, tol=1e-15, fp_type=None):
@@ -43,6 +43,51 @@ def heyoka_planar(e, sigma, tol=1e-15, fp_type=None):
     if fp_type is None:
         return hy.taylor_adaptive(sys_, [0.0, 0.0], time=-math.pi, tol=tol, compact_mode=False)
     return hy.taylor_adaptive(sys_, [fp_type(0), fp_type(0)], time=fp_type(-math.pi),
+                              tol=fp_type(tol), compact_mode=False, fp_type=fp_type)
+
+
+def heyoka_planar_variational(e, sigma, tol=1e-15, fp_type=None):
+    """heyoka ``taylor_adaptive`` of the planar equation in E plus two tangent vectors.
+
+    The system of ``heyoka_planar`` and, for each tangent vector (u, v) = (dtheta, dw),
+    its variational equations written out by hand from it:
+
+        du/dE = rho v,
+        dv/dE = -3 sigma (cos 2theta (x^2 - s^2) + sin 2theta (2 x s)) / rho^4 u
+
+    (the theta-derivative of dw/dE; the same system as ``benchmarks/bench_gali.py``
+    times).  State (theta, w, u1, v1, u2, v2), time E = -pi (an aphelion).
+
+    Parameters
+    ----------
+    e, sigma : float
+        Eccentricity and (B - A)/C.
+    tol : float
+        heyoka tolerance.
+    fp_type : type, optional
+        e.g. ``numpy.longdouble`` for an extended-precision reference; default double.
+
+    Returns
+    -------
+    heyoka.taylor_adaptive
+        6-component integrator; set ``state`` and ``time`` to use.
+    """
+    import heyoka as hy
+    sq = math.sqrt(1.0 - e * e)
+    th, w, u1, v1, u2, v2 = hy.make_vars("th", "w", "u1", "v1", "u2", "v2")
+    E = hy.time
+    cE, sE = hy.cos(E), hy.sin(E)
+    rho = 1.0 - e * cE
+    x, s = cE - e, sq * sE
+    a, b = x * x - s * s, 2.0 * x * s
+    s2, c2 = hy.sin(2.0 * th), hy.cos(2.0 * th)
+    dw = -1.5 * sigma * (s2 * a - c2 * b) / rho**4
+    kk = -3.0 * sigma * (c2 * a + s2 * b) / rho**4
+    sys_ = [(th, w * rho), (w, dw), (u1, rho * v1), (v1, kk * u1), (u2, rho * v2),
+            (v2, kk * u2)]
+    if fp_type is None:
+        return hy.taylor_adaptive(sys_, [0.0] * 6, time=-math.pi, tol=tol, compact_mode=False)
+    return hy.taylor_adaptive(sys_, [fp_type(0)] * 6, time=fp_type(-math.pi),
                               tol=fp_type(tol), compact_mode=False, fp_type=fp_type)
 
 

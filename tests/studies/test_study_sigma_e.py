@@ -38,7 +38,7 @@ SMALL = dict(mode="ci", n_sigma=3, n_e=3, sigma_range=[0.1, 0.35], e_range=[0.95
     (dict(n_workers=-5), "n_workers"),
     (dict(bench_orbits=0), "bench_orbits"),
     (dict(mode="fast"), "mode"),
-    (dict(gali_method="taylor"), "gali_method"),       # not (yet) in GALI_METHODS
+    (dict(gali_method="rk4"), "gali_method"),          # not in GALI_METHODS
     (dict(n_sigmas=60), "n_sigmas"),
 ])
 def test_validate_rejects_bad_input_naming_the_parameter(bad, name):
@@ -51,14 +51,23 @@ def test_validate_completes_and_normalises():
     assert p["n_sigma"] == 8 and isinstance(p["n_sigma"], int)
     assert p["sigma_range"] == [0.05, 0.4]
     assert study.validate({}) == study.DEFAULTS
-    assert study.DEFAULTS["gali_method"] == "dop853" in study.GALI_METHODS
+    assert study.DEFAULTS["gali_method"] == "taylor" and set(study.GALI_METHODS) == {
+        "taylor", "dop853"}
 
 
-def test_gali_method_reaches_gali_only_when_it_takes_one():
-    import inspect
-    p = study.validate({})
-    takes = "method" in inspect.signature(gali.gali2_count).parameters
-    assert study.gali_options(p) == ({"method": "dop853"} if takes else {})
+def test_gali_method_reaches_gali():
+    assert study.gali_options(study.validate({})) == {"method": "taylor"}
+    assert study.gali_options(study.validate({"gali_method": "dop853"})) == {"method": "dop853"}
+
+
+def test_both_tangent_kernels_agree_on_grid_points():
+    # the Taylor and DOP853 tangent integrations give the same orbit counts (the verdicts
+    # of the map) at a regular, a boundary-near and a chaotic point
+    for sigma, e in ((0.1, 0.96), (0.2, 0.9684), (0.35, 0.985)):
+        body = HY51.replace(sigma=sigma, e=e)
+        c_t = gali.gali2_count(math.pi, 964.0, body, max_orbits=100, phi=0.3, method="taylor")
+        c_d = gali.gali2_count(math.pi, 964.0, body, max_orbits=100, phi=0.3, method="dop853")
+        assert abs(c_t[0] - c_d[0]) <= 1, (sigma, e, c_t, c_d)
 
 
 def test_helpers_find_the_first_drop_and_later_windows():
@@ -146,11 +155,12 @@ def test_cost_is_measured_only_with_a_timer(tmp_path, monkeypatch, small):
 
     def timer(fns):
         calls.append(len(fns))
-        return [1.0, 2.0, 4.0]                        # seconds: plain, plain DOP853, tangent
+        return [1.0, 2.0, 4.0, 0.5]       # seconds: plain, plain DOP853, tangent DOP853, Taylor
     # the cached parts are recomputed in the fresh root: keep it tiny
     r = study.compute(dict(SMALL, n_sigma=2, n_e=2, n_scan=2, max_orbits=5, width_level=5),
                       timer=timer)
-    assert calls == [3]
-    assert r["stats"]["tangent_cost_ratio_dop853"] == 2.0
-    assert r["stats"]["ms_per_orbit_tangent"] == 1e3 * 4.0 / SMALL["bench_orbits"]
+    assert calls == [4]
+    assert r["stats"]["ms_per_orbit_tangent"] == 1e3 * 0.5 / SMALL["bench_orbits"]   # Taylor
+    assert r["stats"]["ms_per_orbit_tangent_dop853"] == 1e3 * 4.0 / SMALL["bench_orbits"]
+    assert r["stats"]["tangent_taylor_speedup_over_dop853"] == 8.0
     assert math.isnan(r["stats"]["hy51_loglog_slope"])     # no orbits 10.. to fit

@@ -840,4 +840,7 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    # Run through the imported module, not ``__main__``: checkpoint keys name the task
+    # functions by module, so ``python -m`` must resume what an import started.
+    from hy51lib import published as _published
+    _published.main()

@@ -78,7 +78,7 @@ def _atlas(doc):
     assert doc["n_regular"] + doc["n_switching"] + doc["n_jumping"] == doc["n_islands"]
     assert 0.0 <= doc["captures_on_catalogue_fraction"] <= 1.0
     lo, hi = doc["scan_range_n"]
-    assert lo <= doc["lowest_regular_aligned_n"] <= hi
+    assert lo - 0.5 <= doc["lowest_regular_aligned_n"] <= hi + 0.5     # centres refined off the scan grid
 
 
 def _sigma_e(doc):

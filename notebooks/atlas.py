@@ -199,7 +199,7 @@ fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=
            title_fontsize=9)
 fig.tight_layout()
 outputs.savefig(fig, study.SECTION, "islands", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## Statistics

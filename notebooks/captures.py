@@ -161,7 +161,7 @@ for ax in axes:
     ax.set_xlabel(r"$\varphi$ (rad)")
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "impulse", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ### Fidelity: the interpolated dω against fresh direct integrations
@@ -183,7 +183,7 @@ ax.set_title(f"RMS {fs['rms_n']:.2g} n overall ({fs['relative_rms']:.1e} of RMS 
 ax.legend(fontsize=7)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "fidelity", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## 2. The ensemble
@@ -264,7 +264,7 @@ ax.set_ylim(0, 1.02)
 ax.legend(fontsize=8)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "survival", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## Fig. 1: one walk, chaotic then captured
@@ -292,7 +292,7 @@ for ax, x0, loc in zip(axes, (ex["onset"] / 1e6, 0), ("lower right", "upper righ
     ax.legend(fontsize=7, loc=loc, markerscale=6)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "fig1", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## Fig. 2: end spin states of the regular resonances
@@ -315,7 +315,7 @@ ax.ticklabel_format(useOffset=False)
 ax.set_title(f"{reg_states.size} regular resonances of {n_trials} trials", fontsize=9)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "fig2", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## 5. Convergence: grid size against error and capture statistics
@@ -365,7 +365,7 @@ fig.text(0.01, -0.02, "grids (labels at the points): " + "; ".join(
     for t, r in zip(names, rows)), fontsize=7, ha="left", va="top", wrap=True)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "convergence", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## Reading the results

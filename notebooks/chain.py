@@ -157,7 +157,7 @@ ax.set_ylabel(r"$\omega_{\rm ap}$ ($n$)")
 ax.set_title(f"three adjacent sidewise half-integer resonances ({res['n_orbits']} orbits each)",
              fontsize=10)
 outputs.savefig(fig, study.SECTION, "fig4", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## Statistics

@@ -142,7 +142,7 @@ fig.suptitle(rf"2006 HY51, 964:1 in 3D: $\Omega_3 - {w3_ref:g}\,n$ from {w3.min(
              rf"pitch $y_2$ from {ang[:, 1].min():+.4f} to {ang[:, 1].max():+.4f} rad", fontsize=10)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "fig8", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # The other angles (not in the paper): roll y1, obliquity, the resonant phase and the
@@ -162,7 +162,7 @@ for a in (axs[0, 0], axs[1, 1]):
     a.legend(fontsize=8)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "angles", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## 2. Escape experiment
@@ -237,7 +237,7 @@ axs[1].ticklabel_format(axis="y", useOffset=False)
 axs[1].legend(fontsize=8)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "escape", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ### Does the deviation grow exponentially before the escape?
@@ -262,7 +262,7 @@ if not res["envelopes"]:
 ax.set(xlabel="orbit number", ylabel=f"max |$y_3$ mod π| per {study.WIN} orbits (rad)")
 ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
 outputs.savefig(fig, SECTION, "growth", mode)
-plt.close(fig)
+plt.show()
 
 # %%
 n_esc = sum(stats[f"escape_{f}_escapes"] for f in summ)

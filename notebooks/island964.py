@@ -155,7 +155,7 @@ labels = ["stays in the island (one colour per start)", "leaves the island",
 ax.legend(handles, labels, handler_map={tuple: HandlerTuple(ndivide=None)}, loc="upper right",
           fontsize=7.5, framealpha=0.85)
 outputs.savefig(fig, SECTION, "fig3", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## Save

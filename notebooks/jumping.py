@@ -96,7 +96,7 @@ ax.set_ylabel(r"$\omega_{\rm ap}$ (n)")
 ax.set_title(rf"jumping resonance: {lo:.5f} n ↔ {hi:.5f} n, $\theta_{{\rm ap}}$ ≈ "
              f"{stats['theta_aphelion_mean']:.4f} rad")
 outputs.savefig(fig, SECTION, "fig7", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## The aphelion orientation and its periodogram (not shown in the paper)
@@ -127,7 +127,7 @@ axs[1].set_title(r"(b) periodogram of $\theta_{\rm ap}$ − π/2", fontsize=9)
 axs[1].legend(fontsize=7, loc="lower left")
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "theta", mode)
-plt.close(fig)
+plt.show()
 
 # %%
 display(Markdown(

@@ -184,7 +184,7 @@ ax.ticklabel_format(useOffset=False)
 ax.set_title(r"$\theta(0)=\pi$, $\omega(0)=964\,n$ at aphelion")
 ax.legend(loc="upper right", fontsize=8, facecolor="0.4", labelcolor="w", framealpha=0.9)
 outputs.savefig(fig, SECTION, "map", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## The transition through HY51, and what GALI(2) does on either side
@@ -231,7 +231,7 @@ a2.set_title(f"$e$ = {HY51.e}")
 a2.legend(fontsize=7)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "transition", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## Save

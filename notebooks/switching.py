@@ -94,7 +94,7 @@ ax.set_title(f"{verdict.commensurability} {verdict.kind} resonance, "
              rf"$\omega_{{\rm ap}}$ = {stats['omega_mean_n']:.4f} n")
 ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
 outputs.savefig(fig, SECTION, "fig6", mode)
-plt.close(fig)
+plt.show()
 
 # %% [markdown]
 # ## The spin inside one orbit: the perihelion burst
@@ -110,7 +110,7 @@ ax.set_ylabel(r"$\omega$ (n)")
 ax.ticklabel_format(axis="y", useOffset=False)
 ax.set_title("perihelion passage of the switching resonance")
 outputs.savefig(fig, SECTION, "burst", mode)
-plt.close(fig)
+plt.show()
 
 # %%
 outputs.save_results(SECTION, mode, stats,

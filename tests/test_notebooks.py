@@ -165,8 +165,16 @@ def test_notebook_runs_in_ci_mode(section):
     streams = "".join(str(o.get("text", "")) for c in json.loads(text)["cells"]
                       for o in c.get("outputs", []))
     assert "\r" not in streams and "it/s]" not in streams, "a progress bar in the outputs"
+    # a figure is shown as an image (its text/plain fallback rides along); what must not
+    # appear is a repr standing alone as a cell's result
+    cells = json.loads(text)["cells"]
+    lone = [str(o.get("data", {}).get("text/plain", "")) + str(o.get("text", ""))
+            for c in cells for o in c.get("outputs", []) if "image/png" not in o.get("data", {})]
     for bad in ("<Figure size", "PosixPath(", "np.float64(", "<matplotlib."):
-        assert bad not in text, f"{section}: {bad} in an output"
+        assert not any(bad in s for s in lone), f"{section}: {bad} in an output"
+    # every figure the notebook saves is also shown in it (the book and GitHub show these)
+    n_images = sum("image/png" in o.get("data", {}) for c in cells for o in c.get("outputs", []))
+    assert n_images >= 1, f"{section} shows no figure"
 
 
 #: One wrong parameter per notebook (type or range), and the name the error must carry.

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import os
 import sys
 import time
 from pathlib import Path
@@ -75,10 +76,18 @@ def execute(section, mode="paper", extra=None, root=None, log_output=False):
     jupytext.write(nb, src_ipynb)
     out = out_dir / f"{section}.ipynb"
     t0 = time.perf_counter()
+    # The kernel draws with the inline backend whatever MPLBACKEND the caller set (the
+    # Makefile sets Agg for scripts): the executed notebooks must show their figures.
+    saved_backend = os.environ.get("MPLBACKEND")
+    os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
     try:
         pm.execute_notebook(str(src_ipynb), str(out), parameters=params, cwd=str(root),
                             kernel_name="python3", log_output=log_output, progress_bar=False)
     finally:
+        if saved_backend is None:
+            os.environ.pop("MPLBACKEND", None)
+        else:
+            os.environ["MPLBACKEND"] = saved_backend
         src_ipynb.unlink(missing_ok=True)
         _relative_metadata(out, section, root)
     print(f"[{mode}] {section}: {time.perf_counter() - t0:.1f} s -> {relative(out, root)}")

@@ -167,7 +167,8 @@ def test_the_site_has_the_book_pages(crawl):
                      "api/index.html"):
         assert required in pages, f"{required} was not built"
     sections = [p for p in pages if p.startswith("sections/") and p != "sections/index.html"]
-    notebooks = sorted(p.stem for p in (ROOT / "results" / "paper" / "notebooks").glob("*.ipynb"))
+    notebooks = sorted(p.stem for p in (ROOT / "results" / "paper" / "notebooks").glob("*.ipynb")
+                       if not p.name.startswith("."))     # a run in progress
     assert sorted(pathlib.Path(p).stem for p in sections) == notebooks
     assert any(p.startswith("api/generated/") for p in pages), "no API pages"
 

@@ -12,7 +12,7 @@ import numpy as np
 
 __all__ = ["check_finite", "check_n_orbits", "check_body", "check_tol", "check_flag",
            "check_vec3", "check_choice", "check_seed", "check_threshold", "check_start",
-           "check_int", "check_real"]
+           "check_int", "check_real", "with_defaults"]
 
 
 def _is_real(x):
@@ -140,3 +140,15 @@ def check_real(name, value, lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open
     if (v < lo or (lo_open and v == lo)) or (v > hi or (hi_open and v == hi)):
         raise ValueError(f"{name} must be in {rng}, got {value!r}")
     return v
+
+
+def with_defaults(params, defaults):
+    """``params`` completed by ``defaults``; ``ValueError`` naming any unknown key.
+
+    The first step of every study's ``validate``: a misspelt parameter must fail loudly
+    rather than silently take its default.
+    """
+    unknown = sorted(set(params) - set(defaults))
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {unknown}; allowed: {sorted(defaults)}")
+    return {**defaults, **params}

@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from .. import HY51, catalogue, islands
-from .._validate import check_flag, check_int, check_real
+from .._validate import with_defaults, check_flag, check_int, check_real
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, outputs, paths, store
 
@@ -92,10 +92,7 @@ def validate(params):
         An unknown name, or a value of the wrong type or out of its range (the message
         names the parameter and the range).  Nothing is computed or written before.
     """
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown parameters {unknown}; allowed: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults(params, DEFAULTS)
     out = {"mode": paths.check_mode(p["mode"])}
     out["omega_min"] = check_real("omega_min", p["omega_min"], 0.0, 1e5, lo_open=True)
     out["omega_max"] = check_real("omega_max", p["omega_max"], out["omega_min"], 1e5)

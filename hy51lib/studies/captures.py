@@ -33,7 +33,7 @@ from functools import partial
 import numpy as np
 
 from .. import HY51, classify, fastmap, planar, tables
-from .._validate import check_int, check_real, check_seed
+from .._validate import with_defaults, check_int, check_real, check_seed
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, paths, store
 
@@ -151,10 +151,7 @@ def validate(params) -> dict:
     """
     if not isinstance(params, dict):
         raise ValueError(f"params must be a dict, got {type(params).__name__}")
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {unknown}; allowed: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults(params, DEFAULTS)
     q = {"mode": paths.check_mode(p["mode"])}
     for name, lo in (("n_trials", 1), ("max_orbits", 1), ("quiet_orbits", 1), ("keep", 4),
                      ("group_size", 1), ("lanes", 1), ("confirm_orbits", 4),

@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from .. import HY51, catalogue, islands
-from .._validate import check_int, check_real, check_seed
+from .._validate import with_defaults, check_int, check_real, check_seed
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, paths, store
 
@@ -84,10 +84,7 @@ def validate(params):
         An unknown name, or a value of the wrong type or out of its range (the message
         names the parameter and the range).  Nothing is computed or written before.
     """
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown parameters {unknown}; allowed: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults(params, DEFAULTS)
     out = {"mode": paths.check_mode(p["mode"])}
     th = check_real("theta_line", p["theta_line"], 0.0, math.pi)
     if abs(th - math.pi / 2) > 1e-9:

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from .. import HY51_3D, euler3d, planar
-from .._validate import (check_choice, check_int, check_n_orbits, check_real, check_tol,
+from .._validate import (with_defaults, check_choice, check_int, check_n_orbits, check_real, check_tol,
                          check_vec3)
 from ..bisect import bisect_boundary
 from ..core.dop853 import INTEGRATOR_VERSION
@@ -96,10 +96,7 @@ def validate(params):
     ValueError
         Naming the offending parameter and its allowed range (also for unknown keys).
     """
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {unknown}; allowed: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults(params, DEFAULTS)
     p["mode"] = paths.check_mode(p["mode"])
     p["angles0"] = check_vec3("angles0", p["angles0"], "rad").tolist()
     p["omega0"] = check_vec3("omega0", p["omega0"], "units of n").tolist()

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from .. import classify, fastmap, planar, tables
-from .._validate import check_int, check_real
+from .._validate import with_defaults, check_int, check_real
 from ..body import HY51
 from ..run.paths import check_mode
 
@@ -33,10 +33,7 @@ def validate(params):
     ``n_orbits`` an integer in [5, 5000] (the classifier needs >= 4 orbits), ``mode``
     in ("paper", "ci").
     """
-    unknown = set(params) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"unknown parameters {sorted(unknown)}; expected {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults(params, DEFAULTS)
     return {"mode": check_mode(p["mode"]),
             "sigma": check_real("sigma", p["sigma"], 0.0, 1.0, lo_open=True, hi_open=True),
             "e": check_real("e", p["e"], 0.0, 0.999),

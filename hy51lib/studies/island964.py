@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from .. import HY51, islands
-from .._validate import check_int, check_n_orbits, check_real, check_seed
+from .._validate import with_defaults, check_int, check_n_orbits, check_real, check_seed
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, paths, store
 
@@ -80,10 +80,7 @@ def validate(params):
         Naming the parameter and its allowed range, for an unknown name or a value of
         the wrong type or out of range.  Nothing is computed or written before.
     """
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults(params, DEFAULTS)
     out = {"mode": paths.check_mode(p["mode"])}
     out["n_trials"] = check_int("n_trials", p["n_trials"], 1, 100_000)
     out["n_orbits"] = check_n_orbits(p["n_orbits"], "n_orbits", minimum=2)

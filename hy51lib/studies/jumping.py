@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from .. import HY51, classify, direct
-from .._validate import check_int, check_n_orbits, check_start, check_tol
+from .._validate import with_defaults, check_int, check_n_orbits, check_start, check_tol
 from ..run import paths
 
 __all__ = ["SECTION", "DEFAULTS", "SAVED", "validate", "compute", "periodogram"]
@@ -54,10 +54,7 @@ def validate(params):
     ValueError
         Naming the offending parameter and its allowed range (also for unknown keys).
     """
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {unknown}; allowed: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults(params, DEFAULTS)
     p["mode"] = paths.check_mode(p["mode"])
     p["theta0"], p["omega0"] = check_start(p["theta0"], p["omega0"])
     p["n_orbits"] = check_n_orbits(p["n_orbits"], minimum=1)

@@ -30,7 +30,7 @@ import time
 import numpy as np
 
 from .. import HY51, gali, planar
-from .._validate import (check_choice, check_int, check_n_orbits, check_real, check_seed,
+from .._validate import (with_defaults, check_choice, check_int, check_n_orbits, check_real, check_seed,
                          check_start, check_tol)
 from ..run import ensemble, paths, store
 
@@ -112,10 +112,7 @@ def validate(params):
         Naming the parameter and its allowed range, for an unknown name or a value of
         the wrong type or out of range.  Nothing is computed or written before.
     """
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults(params, DEFAULTS)
     out = {"mode": paths.check_mode(p["mode"])}
     out["n_sigma"] = check_int("n_sigma", p["n_sigma"], 2, 10_000)
     out["n_e"] = check_int("n_e", p["n_e"], 2, 10_000)

@@ -13,6 +13,12 @@ robust against other processes on a shared machine) and wall time per orbit; the
 the throughput of all cores together (one thread per core, wall time).  Best of
 ``--repeat`` runs.  Target: <= 25 ns per orbit per core.
 
+Two more rows, ratios in the same run: the ensemble walker (8 lanes) against a plain
+serial walk of the same table (one walk, no lanes, no prefetch: ``tuplemap.replay``),
+whose ratio shows how much of the memory latency the lanes hide (goal <= 0.35); and
+the walker on each kind of map from the same states (``kinds_ns``: the area-preserving
+map at <= 2.4x the B-spline one).
+
 Peers, run in the same process and printed as ratios: the same map written the
 straightforward way with scipy (``RectBivariateSpline`` bicubic on the high-spin band,
 evaluated in a Python loop), and one orbit of direct integration
@@ -61,6 +67,41 @@ def direct_orbit_ns(w0=964.0, n_orbits=20):
     t0 = time.thread_time()
     planar.aphelion_section(0.3, w0, n_orbits)
     return 1e9 * (time.thread_time() - t0) / n_orbits
+
+
+def serial_walk_ns(table, th0, w0, n_orbits, repeat):
+    """ns per orbit of a plain serial walk of the same table: one walk, no lanes, no
+    prefetch, no detector (``core.tuplemap.replay``, the reference step in a loop)."""
+    from hy51lib.core.tuplemap import phi_of, replay
+    ring = np.zeros(2), np.zeros(2), np.zeros(2)
+    replay(table.packed, phi_of(th0[0], w0[0]), w0[0], 10, *ring)       # compile / load
+    best = math.inf
+    for _ in range(repeat):
+        c0 = time.thread_time()
+        for t, w in zip(th0, w0):
+            replay(table.packed, phi_of(t, w), w, n_orbits, *ring)
+        best = min(best, time.thread_time() - c0)
+    return 1e9 * best / (len(th0) * n_orbits)
+
+
+def kinds_ns(table, th0, w0, n_orbits, det, lanes, repeat):
+    """ns per orbit (thread CPU, best of ``repeat``) of the ensemble walker on each kind
+    of map from the same states: the B-spline table, the area-preserving map fitted to
+    it (``symplectic``, seam 800 n) and, if its cache exists, the published table."""
+    from hy51lib import published, symplectic
+    maps = {"bspline": table, "symplectic": symplectic.build(table)}
+    if published.table_path().exists():
+        maps["published"] = published.load_or_build(verbose=False)
+    out = {}
+    for kind, m in maps.items():
+        fastmap.walk_many(m, th0[:2], w0[:2], 10, det, keep=4)            # compile / load
+        best = math.inf
+        for _ in range(repeat):
+            c0 = time.thread_time()
+            fastmap.walk_many(m, th0, w0, n_orbits, det, keep=4, lanes=lanes)
+            best = min(best, time.thread_time() - c0)
+        out[kind] = 1e9 * best / (len(th0) * n_orbits)
+    return out
 
 
 def main(argv=None):
@@ -114,6 +155,18 @@ def main(argv=None):
     print(f"{threads} threads, lanes={lanes}: {1e9 * best * threads / n:6.1f} ns/orbit/core "
           f"(wall), {n / best:.3g} orbits/s")
     ours = out["single_thread"][lanes]["cpu_ns_per_orbit"]
+    serial = serial_walk_ns(table, th0, w0, n_orb, args.repeat)
+    out["serial_walk_ns_per_orbit"] = serial
+    out["ratio_lanes8_to_serial"] = out["single_thread"].get(8, out["single_thread"][lanes])[
+        "cpu_ns_per_orbit"] / serial
+    print(f"plain serial walk (one lane, no prefetch): {serial:6.1f} ns/orbit -> 8 lanes / "
+          f"serial = {out['ratio_lanes8_to_serial']:.2f}  (goal <= 0.35)")
+    kinds = kinds_ns(table, th0, w0, max(n_orb // 5, 1000), det, 8, args.repeat)
+    out["kinds_ns_per_orbit"] = kinds
+    out["ratio_to_bspline"] = {k: v / kinds["bspline"] for k, v in kinds.items()}
+    print("map kinds, 8 lanes: " + ", ".join(
+        f"{k} {v:.1f} ns/orbit ({out['ratio_to_bspline'][k]:.2f} x bspline)"
+        for k, v in kinds.items()) + "  (goal: symplectic <= 2.4 x)")
     peer = {"scipy_map_ns_per_orbit": scipy_map_ns(table),
             "direct_integration_ns_per_orbit_964n": direct_orbit_ns()}
     out["peers"] = peer

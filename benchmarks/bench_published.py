@@ -86,12 +86,12 @@ def main(argv=None):
     w0 = rng.uniform(0, 970, args.walks)
     n_orb = int(args.orbits)
     n = args.walks * n_orb
-    published.walk_many(pt, th0[:2], w0[:2], 10, det, keep=4)      # compile / load
+    fastmap.walk_many(pt, th0[:2], w0[:2], 10, det, keep=4)      # compile / load
     fastmap.walk_many(bt, th0[:2], w0[:2], 10, det, keep=4)
     out = {"published_table": which, "bspline_table": bwhich, "orbits_per_walk": n_orb,
            "walks": args.walks, "published": {}, "fastmap": {}}
     for lanes in args.lanes:
-        c = best_cpu(lambda: published.walk_many(pt, th0, w0, n_orb, det, keep=4, lanes=lanes),
+        c = best_cpu(lambda: fastmap.walk_many(pt, th0, w0, n_orb, det, keep=4, lanes=lanes),
                      args.repeat)
         f = best_cpu(lambda: fastmap.walk_many(bt, th0, w0, n_orb, det, keep=4, lanes=lanes),
                      args.repeat)

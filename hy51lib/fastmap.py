@@ -6,7 +6,13 @@ One orbit, aphelion to aphelion, is the map (docs/physics.md, "the fast map")
     w' = w + dω(w, φ)
     θ' = θ + π (w + w') + δφ(w, φ)
 
-with ``w = ω_ap / n`` and dω, δφ interpolated from a ``hy51lib.tables.Table``.
+with ``w = ω_ap / n`` and dω, δφ interpolated from a table.  Three kinds of map
+(``KINDS``; ``tables.load_or_build(kind=...)``) walk through the same functions here,
+with the same detector, lanes, stop reasons and reproducibility: ``"bspline"``
+(``tables.Table``, ours), ``"symplectic"`` (``symplectic.SymplecticMap``, area-preserving
+above its seam) and ``"published"`` (``published.PublishedTable``, the authors' map).
+Each supplies its jitted kernels (``walk_kernel``, ``record_kernel``, ``replay_kernel``;
+see ``check_map``); what follows describes the B-spline one.
 The kernel carries (φ, w), reduced mod π every orbit (θ and θ + π are the same
 orientation; the map depends on θ only through φ, and φ' = φ + 2π w' + δφ), so it keeps
 full precision over 10⁹ orbits; θ_ap = (φ − π w) mod π is recovered where states are
@@ -62,17 +68,14 @@ import numpy as np
 
 from ._validate import check_finite, check_n_orbits
 from .body import HY51
-from .core.tuplemap import (REASON_CAPTURED, REASON_LEFT_TABLE, REASON_MAX_ORBITS, REASONS,
-                            capture_update, replay, run_lanes, theta_of)
-from .tables import Table
+from .core.tuplemap import (KERNEL_VERSION, REASON_CAPTURED, REASON_LEFT_TABLE,
+                            REASON_MAX_ORBITS, REASONS, capture_update, reduce_theta, theta_of)
+from .tables import KINDS
 
-__all__ = ["CaptureDetector", "WalkResult", "capture_update", "iterate", "walk", "walk_many",
+__all__ = ["CaptureDetector", "WalkResult", "KINDS", "check_map", "capture_update", "iterate",
+           "walk", "walk_many",
            "random_initial", "initial_states", "run_ensemble", "trial_group", "REASONS",
            "KERNEL_VERSION", "REASON_CAPTURED", "REASON_MAX_ORBITS", "REASON_LEFT_TABLE"]
-
-#: Bumped whenever a change can alter walks (map arithmetic, detector semantics);
-#: part of every cache and checkpoint key of ensembles.
-KERNEL_VERSION = 3
 
 
 @dataclass(frozen=True)
@@ -113,15 +116,32 @@ class CaptureDetector:
         return {**asdict(self), "kernel": KERNEL_VERSION}
 
 
-def _check_table(table):
-    if not isinstance(table, Table):
-        raise ValueError(f"table must be a hy51lib.tables.Table, got {type(table).__name__}")
+def check_map(table):
+    """``table`` if it is a fast map of one of ``KINDS``, else ValueError.
+
+    A fast map is any object with ``kind``, ``reasons``, ``omega_min``/``omega_max``
+    (units of n), ``body``, ``key()``, ``ensemble_key()`` and the three kernels
+    ``walk_kernel``, ``record_kernel`` and ``replay_kernel`` (``tables.Table`` is the
+    reference): the walkers below are the same for every kind.
+    """
+    kind = getattr(table, "kind", None)
+    if kind not in KINDS or not callable(getattr(table, "walk_kernel", None)):
+        raise ValueError(f"table must be a fast map of kind {KINDS} "
+                         f"(tables.load_or_build(kind=...)), got {type(table).__name__}")
     return table
 
 
-def _reduce(theta):
-    t = theta - math.pi * math.floor(theta / math.pi)
-    return 0.0 if t >= math.pi or t < 0.0 else t
+def _check_inside(table, name, omega):
+    if not table.omega_min <= omega <= table.omega_max:
+        raise ValueError(f"{name} = {omega} n is outside the table "
+                         f"[{table.omega_min}, {table.omega_max}] n")
+
+
+def _check_detector(detector):
+    if not isinstance(detector, CaptureDetector):
+        raise ValueError(f"detector must be a fastmap.CaptureDetector, "
+                         f"got {type(detector).__name__}")
+    return detector
 
 
 def iterate(table, theta0, omega0, n_orbits, *, stride=1, start=0):
@@ -129,7 +149,8 @@ def iterate(table, theta0, omega0, n_orbits, *, stride=1, start=0):
 
     Parameters
     ----------
-    table : tables.Table
+    table : fast map (``tables.Table``, ``symplectic.SymplecticMap`` or
+        ``published.PublishedTable``; see ``check_map``)
     theta0 : float
         Orientation at the first aphelion, rad (any value; carried mod π).
     omega0 : float
@@ -151,37 +172,32 @@ def iterate(table, theta0, omega0, n_orbits, *, stride=1, start=0):
         The orbit index of each recorded state.
 
     The same kernel as ``walk`` (with the capture detector switched off), so a walk
-    replayed here is the same trajectory, bit for bit.  A walk leaving the table
-    stops there (with a warning): the arrays end at the last state inside it.
+    replayed here is the same trajectory, bit for bit.  A walk that leaves the table
+    (or, on the symplectic map, whose step fails) stops there with a warning: the arrays
+    end at the last state inside it.
     """
-    table = _check_table(table)
+    table = check_map(table)
     theta0 = check_finite("theta0", theta0)
     omega0 = check_finite("omega0", omega0)
     n_orbits = check_n_orbits(n_orbits)
     stride = check_n_orbits(stride, "stride", 1)
     start = check_n_orbits(start, "start", 0)
-    if not table.omega_min <= omega0 <= table.omega_max:
-        raise ValueError(f"omega0 = {omega0} n is outside the table "
-                         f"[{table.omega_min}, {table.omega_max}] n")
+    _check_inside(table, "omega0", omega0)
     n_rec = 0 if start > n_orbits else (n_orbits - start) // stride + 1
     rec_ph = np.empty(n_rec)
     rec_w = np.empty(n_rec)
     if n_orbits == 0:
         if n_rec:
-            rec_ph[0], rec_w[0] = _reduce(theta0), omega0
+            rec_ph[0], rec_w[0] = reduce_theta(theta0), omega0
         return rec_ph, rec_w, np.zeros(n_rec, dtype=np.int64)
-    snap = np.zeros((1, 3))
-    out_i = np.zeros((1, 3), dtype=np.int64)
-    out_f = np.zeros((1, 4))
-    tab, itab, wmin, wmax = table.kernel_args
-    m = run_lanes(tab, itab, wmin, wmax, np.array([_reduce(theta0)]), np.array([omega0]),
-                   n_orbits, np.inf, 0.0, n_orbits + 1, 1, n_orbits + 1, snap,
-                   out_i, out_f, start, stride, rec_ph, rec_w)
+    m, k, reason = table.record_kernel(theta0, omega0, n_orbits, start, stride, rec_ph, rec_w)
     rec_th = theta_of(rec_ph[:m], rec_w[:m])
     orbit = start + stride * np.arange(m)
-    if out_i[0, 1] == REASON_LEFT_TABLE:
-        warnings.warn(f"the walk left the table at orbit {out_i[0, 0]}; recorded up to the "
-                      f"last state inside it")
+    if reason != REASON_MAX_ORBITS:
+        what = ("left the table" if reason == REASON_LEFT_TABLE
+                else f"stopped ({table.reasons[reason]})")
+        warnings.warn(f"the walk {what} at orbit {k}; recorded up to the last state inside "
+                      f"the table")
         if m and not (table.omega_min <= rec_w[m - 1] <= table.omega_max):
             m -= 1
     return rec_th[:m].copy(), rec_w[:m].copy(), orbit[:m]
@@ -235,8 +251,14 @@ def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), kee
 
     Parameters
     ----------
+    table : fast map (any of ``KINDS``; see ``check_map``)
     theta0, omega0 : array_like, shape (n,)
         Initial aphelion states (rad; units of n).
+    max_orbits : int
+        Largest number of orbits per walk (>= 1).
+    detector : CaptureDetector
+    keep : int
+        Number K of last orbits returned per walk (>= 4).
     lanes : int
         Walks advanced together (8 hides the latency of one walk and of its table
         reads; the results do not depend on it).
@@ -244,18 +266,22 @@ def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), kee
     Returns
     -------
     list of WalkResult
-        In the order of the initial states; identical to ``walk`` one by one.
+        In the order of the initial states; identical to ``walk`` one by one.  A walk
+        that starts outside the table ends at once (``left_table``, 0 orbits); one that
+        steps out of it ends with the first state outside (never evaluated).
     """
-    table = _check_table(table)
+    table = check_map(table)
     th0 = np.atleast_1d(np.asarray(theta0, dtype=np.float64)).ravel()
     w0 = np.atleast_1d(np.asarray(omega0, dtype=np.float64)).ravel()
-    if th0.shape != w0.shape or not (np.all(np.isfinite(th0)) and np.all(np.isfinite(w0))):
-        raise ValueError("theta0 and omega0 must be finite arrays of the same length")
+    if th0.shape != w0.shape:
+        raise ValueError(f"theta0 and omega0 must have the same length, got {th0.size} "
+                         f"and {w0.size}")
+    if not (np.all(np.isfinite(th0)) and np.all(np.isfinite(w0))):
+        raise ValueError("theta0 and omega0 must be finite (in (-inf, inf))")
     max_orbits = check_n_orbits(max_orbits, "max_orbits", 1)
     keep = check_n_orbits(keep, "keep", 4)
     lanes = check_n_orbits(lanes, "lanes", 1)
-    if not isinstance(detector, CaptureDetector):
-        raise ValueError("detector must be a CaptureDetector")
+    detector = _check_detector(detector)
     n = th0.size
     if n == 0:
         return []
@@ -263,28 +289,24 @@ def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), kee
     snap = np.zeros((n, 3))
     out_i = np.zeros((n, 3), dtype=np.int64)
     out_f = np.zeros((n, 4))
-    th_r = np.array([_reduce(t) for t in th0])
-    tab, itab, wmin, wmax = table.kernel_args
-    empty = np.empty(0)
-    run_lanes(tab, itab, wmin, wmax, th_r, w0, max_orbits, detector.band_n,
-               detector.rate_n(table.body), detector.quiet_orbits, lanes, keep,
-               snap, out_i, out_f, 0, 1, empty, empty)
+    table.walk_kernel(th0, w0, max_orbits, detector.band_n, detector.rate_n(table.body),
+                      detector.quiet_orbits, lanes, keep, snap, out_i, out_f)
     ring_ph, ring_w, ring_dth = np.zeros(K), np.zeros(K), np.zeros(K)
     res = []
     for q in range(n):
         k, reason, onset = (int(x) for x in out_i[q])
         # rebuild the last `keep` orbits from the snapshot the kernel returned
         k0 = int(snap[q, 2])
-        m = replay(tab, snap[q, 0], snap[q, 1], k - k0, ring_ph, ring_w, ring_dth)
+        m = table.replay_kernel(snap[q, 0], snap[q, 1], k - k0, ring_ph, ring_w, ring_dth)
         if not (ring_ph[m] == out_f[q, 2] and ring_w[m] == out_f[q, 3]):
             raise RuntimeError(f"trial {q}: the replay of the last {m} orbits does not end in "
-                               f"the walk's final state (kernel and eval_packed disagree)")
+                               f"the walk's final state (walker and reference step disagree)")
         th_first = float(theta_of(ring_ph[0], ring_w[0]))
         lt = th_first + np.concatenate(([0.0], np.cumsum(ring_dth[:m])))
         res.append(WalkResult(theta0=float(th0[q]), omega0=float(w0[q]),
                               theta=float(theta_of(out_f[q, 2], out_f[q, 3])),
                               omega=float(out_f[q, 3]),
-                              n_orbits=k, reason=REASONS[reason],
+                              n_orbits=k, reason=table.reasons[reason],
                               capture_orbit=onset if reason == REASON_CAPTURED else None,
                               omega_min=float(out_f[q, 0]), omega_max=float(out_f[q, 1]),
                               last_theta=lt, last_omega=ring_w[:m + 1].copy()))
@@ -351,16 +373,34 @@ def trial_group(task):
 
 def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=CaptureDetector(),
                  keep=2000, omega_range=(0.0, 970.0), executor=None, n_workers=None,
-                 checkpoint_dir=None, group_size=32, lanes=8, progress=True):
+                 checkpoint_dir=None, group_size=32, lanes=8, progress=True, first_trial=0):
     """N independent walks from random initial conditions (see ``random_initial``).
 
     Trial ``i`` draws its initial state from ``ensemble.trial_rng(master_seed, i)``, so
     the results depend on (master_seed, i) only — not on the executor, the number of
-    workers, the grouping or the order of execution.  Trials run in groups of
-    ``group_size`` (``lanes`` interleaved walks each) through ``run.ensemble.run_tasks``: a
-    thread pool by default (the kernel releases the GIL), or any Executor (e.g. Dask's
-    ``Client.get_executor()``).  With ``checkpoint_dir`` every finished group is kept on
-    disk and a restarted run repeats none of them.
+    workers, the grouping, the order of execution or the kind of map (ensembles of
+    every kind with one seed start from the same states).  Trials run in groups of
+    ``group_size`` (``lanes`` interleaved walks each) through ``run.ensemble.run_tasks``:
+    a thread pool by default (the kernels release the GIL), or any Executor (e.g.
+    Dask's ``Client.get_executor()``).  With ``checkpoint_dir`` every finished group is
+    kept on disk and a restarted run repeats none of them.
+
+    Parameters
+    ----------
+    table : fast map (any of ``KINDS``)
+    n_trials : int
+        Trials (>= 0).
+    max_orbits : int
+        Orbits per trial at most (>= 1).
+    master_seed : int
+        Master seed (>= 0).
+    detector, keep, lanes
+        As in ``walk_many``.
+    omega_range : (float, float)
+        Range of the initial spin, units of n, inside the table.
+    first_trial : int
+        Run trials ``first_trial … first_trial + n_trials − 1`` (an ensemble extended in
+        stages is the same as one run at once).
 
     Returns
     -------
@@ -368,28 +408,34 @@ def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=Capture
         One ``WalkResult`` (as a dict, with ``trial``) per trial, in trial order.
     """
     from .run.ensemble import run_tasks
-    table = _check_table(table)
+    table = check_map(table)
     n_trials = check_n_orbits(n_trials, "n_trials", 0)
     max_orbits = check_n_orbits(max_orbits, "max_orbits", 1)
+    master_seed = check_n_orbits(master_seed, "master_seed", 0)
     group_size = check_n_orbits(group_size, "group_size", 1)
     lanes = check_n_orbits(lanes, "lanes", 1)
+    keep = check_n_orbits(keep, "keep", 4)
+    first_trial = check_n_orbits(first_trial, "first_trial", 0)
+    detector = _check_detector(detector)
+    if len(omega_range) != 2:
+        raise ValueError(f"omega_range must be (lo, hi), got {omega_range!r}")
     lo, hi = (check_finite("omega_range[0]", omega_range[0]),
               check_finite("omega_range[1]", omega_range[1]))
     if not (table.omega_min <= lo <= hi <= table.omega_max):
         raise ValueError(f"omega_range {omega_range} must lie inside the table "
                          f"[{table.omega_min}, {table.omega_max}] n")
-    if not isinstance(detector, CaptureDetector):
-        raise ValueError("detector must be a CaptureDetector")
-    groups = [list(range(g, min(g + group_size, n_trials)))
-              for g in range(0, n_trials, group_size)]
-    tasks = [(table, int(master_seed), g, max_orbits, detector, int(keep), (lo, hi), lanes)
+    end = first_trial + n_trials
+    groups = [list(range(g, min(g + group_size, end)))
+              for g in range(first_trial, end, group_size)]
+    tasks = [(table, master_seed, g, max_orbits, detector, keep, (lo, hi), lanes)
              for g in groups]
-    job = {"kind": "fastmap.run_ensemble", "kernel": KERNEL_VERSION, "table": table.key(),
-           "seed": int(master_seed),
-           "max_orbits": max_orbits, "detector": detector.key(), "keep": int(keep),
-           "omega_range": [lo, hi], "group_size": group_size}
+    job = {**table.ensemble_key(), "seed": master_seed, "max_orbits": max_orbits,
+           "detector": detector.key(), "keep": keep, "omega_range": [lo, hi],
+           "group_size": group_size}
+    if first_trial:
+        job["first_trial"] = first_trial
     res = run_tasks(trial_group, tasks, executor=executor, n_workers=n_workers,
                     checkpoint_dir=checkpoint_dir,
                     job_key=job if checkpoint_dir is not None else None,
-                    batch_size=1, desc=f"{n_trials} walks", progress=progress)
+                    batch_size=1, desc=f"{n_trials} {table.kind} walks", progress=progress)
     return [d for grp in res for d in grp]

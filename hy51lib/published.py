@@ -53,10 +53,11 @@ Here the state carried is (φ, w = ω/n) as in ``hy51lib.fastmap``: φ' = φ + 2
 (mod π) is the same recurrence as Julia's (θ mod 2π enters the map only through
 φ = θ + π w mod π), reduced with a floor instead of an exact ``mod`` (the two differ
 by at most an ulp of the unreduced phase, ~1e-12 rad at 10³ n, far below the table's
-error).  The detector is ``fastmap.capture_update`` (the same rule; capture time is the
-orbit at which the quiet run began), the initial states ``fastmap.initial_states``,
-the results ``fastmap.WalkResult``: the ensembles of this module and of
-``fastmap.run_ensemble`` with the same master seed start from the same states.
+error).  A ``PublishedTable`` is a fast map of kind ``"published"``: it is walked by
+``fastmap.iterate`` / ``walk_many`` / ``run_ensemble`` (its kernels are
+``core.fitpack``'s), with the detector ``fastmap.capture_update`` (the same rule;
+capture time is the orbit at which the quiet run began), so ensembles on it and on the
+B-spline table with one master seed start from the same states.
 
 Two properties of the published map that ours does not share: the spline is not
 periodic in φ, so dω and δφ have a kink across φ = 0 ≡ π (measured on the published
@@ -78,7 +79,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -87,16 +88,14 @@ from . import planar
 from ._validate import check_body, check_finite, check_n_orbits, check_tol
 from .body import HY51
 from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
-from .core.fitpack import (fitpack_iterate, fitpack_replay, fitpack_run_lanes, fitpack_step,
-                           reciprocals,
+from .core.fitpack import (fitpack_record, fitpack_replay, fitpack_run_lanes, reciprocals,
                            spline_eval, spline_many)
-from .fastmap import (REASON_CAPTURED, REASON_LEFT_TABLE, REASONS,
-                      CaptureDetector, WalkResult, initial_states)
+from .core.tuplemap import REASON_LEFT_TABLE, REASON_MAX_ORBITS, REASONS
+from .run.paths import relative
 from .run.store import load_npz, save_npz, stable_hash
 
-__all__ = ["PublishedGrid", "PUBLISHED", "PublishedTable", "build", "load_or_build",
-           "spline_eval", "walk_many", "walk", "iterate", "run_ensemble", "trial_group",
-           "FORMAT_VERSION", "KERNEL_VERSION"]
+__all__ = ["PublishedGrid", "PUBLISHED", "GRIDS", "PublishedTable", "build", "load_or_build",
+           "spline_eval", "FORMAT_VERSION", "KERNEL_VERSION"]
 
 #: Bumped whenever the meaning or layout of a stored published table changes.
 FORMAT_VERSION = 1
@@ -165,6 +164,10 @@ class PublishedGrid:
 #: The grid of the authors' notebook (``SolveParamsG(1e-12, 1e-12, -1000 n, 1600 n,
 #: 10001, 151)``).
 PUBLISHED = PublishedGrid()
+
+#: The grid of each mode: the published one for the paper; for CI a coarse grid of the
+#: same construction over the spins the CI walks reach (1 n by π/30, 4e4 orbits).
+GRIDS = {"paper": PUBLISHED, "ci": PublishedGrid(-30.0, 1300.0, 1331, 31, 1e-10)}
 
 
 # ----------------------------------------------------------------------------- build
@@ -266,7 +269,7 @@ def load_or_build(grid=PUBLISHED, body=HY51, *, cache_dir=None, n_workers=None,
             if meta["key"] != json.loads(json.dumps(_key(grid, body))):
                 raise ValueError("stored key differs from the requested one")
             if verbose:
-                print(f"[published] loaded {path}")
+                print(f"[published] loaded {relative(path)}")
             return PublishedTable(grid, body, data["dw"], data["dphi"], info=meta["info"],
                                   path=path)
         except Exception as exc:  # corrupt, truncated or foreign: rebuild
@@ -274,7 +277,7 @@ def load_or_build(grid=PUBLISHED, body=HY51, *, cache_dir=None, n_workers=None,
             path.unlink(missing_ok=True)
     ck = path.parent / f"partial-{path.stem}"
     if verbose:
-        print(f"[published] building {grid.n_points} orbits -> {path}")
+        print(f"[published] building {grid.n_points} orbits -> {relative(path)}")
     t = build(grid, body, n_workers=n_workers, executor=executor, checkpoint_dir=ck,
               progress=progress)
     save_npz(path, dw=t.dw, dphi=t.dphi,
@@ -420,6 +423,30 @@ class PublishedTable:
             return float(dw[0]), float(dp[0])
         return dw.reshape(shape), dp.reshape(shape)
 
+    # -- the fast-map protocol (``fastmap.iterate`` / ``walk_many`` / ``run_ensemble``) --
+    kind = "published"
+    reasons = REASONS
+
+    def walk_kernel(self, theta0, omega0, max_orbits, band, rate, quiet, lanes, keep, snap,
+                    out_i, out_f):
+        """Run ``core.fitpack.fitpack_run_lanes`` on validated arrays (φ0 from the raw θ0,
+        as the notebook forms ``mod(θ + ω T/2, π)``)."""
+        fitpack_run_lanes(*self.kernel_args, phi_of(theta0, omega0), omega0, max_orbits, band,
+                          rate, quiet, lanes, keep, snap, out_i, out_f)
+
+    def record_kernel(self, theta0, omega0, n_orbits, start, stride, rec_ph, rec_w):
+        """States ``start + j·stride`` of one walk: (recorded, orbits run, reason code)."""
+        m, k, left = fitpack_record(*self.kernel_args, float(phi_of(theta0, omega0)), omega0,
+                                    n_orbits, start, stride, rec_ph, rec_w)
+        return m, k, (REASON_LEFT_TABLE if left else REASON_MAX_ORBITS)
+
+    def replay_kernel(self, phi, w, n, ring_ph, ring_w, ring_dth):
+        return fitpack_replay(*self.kernel_args[:8], phi, w, n, ring_ph, ring_w, ring_dth)
+
+    def ensemble_key(self):
+        return {"kind": "published.run_ensemble", "kernel": KERNEL_VERSION,
+                "table": self.key()}
+
     def __repr__(self):
         g = self.grid
         return (f"PublishedTable({self.body.name or 'body'}: [{g.omega_lo:g}, {g.omega_hi:g}] n "
@@ -449,20 +476,6 @@ def _load_cached(grid, body, cache_dir):
 
 # ----------------------------------------------------------------------------- walks
 
-def _check_table(table):
-    if not isinstance(table, PublishedTable):
-        raise ValueError(f"table must be a hy51lib.published.PublishedTable, "
-                         f"got {type(table).__name__}")
-    return table
-
-
-def _check_detector(detector):
-    if not isinstance(detector, CaptureDetector):
-        raise ValueError(f"detector must be a fastmap.CaptureDetector, "
-                         f"got {type(detector).__name__}")
-    return detector
-
-
 def phi_of(theta, w):
     """φ = (θ + π w) mod π in [0, π) (arrays), the same reduction as the kernels."""
     x = np.asarray(theta, dtype=np.float64) + math.pi * np.asarray(w, dtype=np.float64)
@@ -477,366 +490,23 @@ def theta_of(phi, w):
     return np.where((x >= math.pi) | (x < 0.0), 0.0, x)
 
 
-def iterate(table, theta0, omega0, n_orbits):
-    """Every state of a walk through the published map (no detector), for plots and tests.
-
-    Parameters
-    ----------
-    table : PublishedTable
-    theta0 : float
-        Orientation at the first aphelion, rad (any value; the map uses it mod π).
-    omega0 : float
-        Aphelion spin, units of n, inside the table.
-    n_orbits : int
-        Orbits to run (>= 0).
-
-    Returns
-    -------
-    theta : ndarray, shape (m + 1,)
-        θ_ap mod π, rad.
-    omega : ndarray, shape (m + 1,)
-        ω_ap, units of n.
-    phi : ndarray, shape (m + 1,)
-        The free perihelion phase φ = (θ_ap + π ω_ap) mod π that the map is evaluated at.
-
-    ``m = n_orbits`` unless the walk leaves the table: then the arrays end at the
-    first state outside it (with a warning).  Same step as ``walk_many``, bit for bit.
-    """
-    table = _check_table(table)
-    theta0 = check_finite("theta0", theta0)
-    omega0 = check_finite("omega0", omega0)
-    n_orbits = check_n_orbits(n_orbits)
-    if not table.omega_min <= omega0 <= table.omega_max:
-        raise ValueError(f"omega0 must lie in [{table.omega_min}, {table.omega_max}] n "
-                         f"(the published table), got {omega0}")
-    ph = np.empty(n_orbits + 1)
-    om = np.empty(n_orbits + 1)
-    dth = np.empty(max(n_orbits, 1))
-    args = table.kernel_args
-    m = fitpack_iterate(*args, float(phi_of(theta0, omega0)), omega0, n_orbits, ph, om, dth)
-    if m < n_orbits:
-        warnings.warn(f"the walk left the table at orbit {m}")
-    ph, om = ph[:m + 1], om[:m + 1]
-    return theta_of(ph, om), om, ph
-
-
-def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), keep=2000,
-              lanes=8):
-    """Walk the published map from many initial states until captured, ``max_orbits``
-    or leaving the table (``fastmap.walk_many`` for the published map).
-
-    Parameters
-    ----------
-    table : PublishedTable
-    theta0, omega0 : array_like, shape (n,)
-        Initial aphelion states: θ in rad (any value, used mod π), ω in units of n.
-    max_orbits : int
-        Largest number of orbits per walk (>= 1).
-    detector : fastmap.CaptureDetector
-        The capture detector (``fastmap.capture_update``).
-    keep : int
-        Number K of last orbits returned per walk (>= 4), for the classifier.
-    lanes : int
-        Walks interleaved per core (the results do not depend on it).
-
-    Returns
-    -------
-    list of fastmap.WalkResult
-        In the order of the initial states.  A walk that starts outside the table ends
-        at once (``left_table``, 0 orbits); one that steps out of it ends with the
-        first state outside (never evaluated).
-    """
-    table = _check_table(table)
-    th0 = np.atleast_1d(np.asarray(theta0, dtype=np.float64)).ravel()
-    w0 = np.atleast_1d(np.asarray(omega0, dtype=np.float64)).ravel()
-    if th0.shape != w0.shape:
-        raise ValueError(f"theta0 and omega0 must have the same length, got {th0.size} "
-                         f"and {w0.size}")
-    if not (np.all(np.isfinite(th0)) and np.all(np.isfinite(w0))):
-        raise ValueError("theta0 and omega0 must be finite (in (-inf, inf))")
-    max_orbits = check_n_orbits(max_orbits, "max_orbits", 1)
-    keep = check_n_orbits(keep, "keep", 4)
-    lanes = check_n_orbits(lanes, "lanes", 1)
-    detector = _check_detector(detector)
-    n = th0.size
-    if n == 0:
-        return []
-    snap = np.zeros((n, 3))
-    out_i = np.zeros((n, 3), dtype=np.int64)
-    out_f = np.zeros((n, 4))
-    ph0 = phi_of(th0, w0)
-    args = table.kernel_args
-    fitpack_run_lanes(*args, ph0, w0, max_orbits, detector.band_n, detector.rate_n(table.body),
-               detector.quiet_orbits, lanes, keep, snap, out_i, out_f)
-    K = keep + 1
-    ring_ph, ring_w, ring_dth = np.zeros(K), np.zeros(K), np.zeros(K)
-    res = []
-    for q in range(n):
-        k, reason, onset = (int(x) for x in out_i[q])
-        k0 = int(snap[q, 2])
-        if reason == REASON_LEFT_TABLE and k == 0:
-            m = 0
-            ring_ph[0], ring_w[0] = snap[q, 0], snap[q, 1]
-        else:
-            # the last step of a walk that left the table is the first state outside;
-            # replay the steps before it (all inside) and append it
-            n_rep = k - k0 - (1 if reason == REASON_LEFT_TABLE else 0)
-            m = fitpack_replay(*args[:8], snap[q, 0], snap[q, 1], n_rep, ring_ph, ring_w, ring_dth)
-            if reason == REASON_LEFT_TABLE:
-                ph_e, w_e, dth_e = fitpack_step(*args[:8], ring_ph[m], ring_w[m])
-                if m + 1 >= K:   # drop the oldest state to make room
-                    ring_ph[:-1], ring_w[:-1], ring_dth[:-1] = (ring_ph[1:].copy(),
-                                                                ring_w[1:].copy(),
-                                                                ring_dth[1:].copy())
-                    m -= 1
-                ring_dth[m] = dth_e
-                ring_ph[m + 1], ring_w[m + 1] = ph_e, w_e
-                m += 1
-            if not (ring_ph[m] == out_f[q, 2] and ring_w[m] == out_f[q, 3]):
-                raise RuntimeError(f"trial {q}: the replay of the last {m} orbits does not "
-                                   f"end in the walk's final state (kernel and fitpack_step disagree)")
-        th_first = float(theta_of(ring_ph[0], ring_w[0]))
-        lt = th_first + np.concatenate(([0.0], np.cumsum(ring_dth[:m])))
-        res.append(WalkResult(theta0=float(th0[q]), omega0=float(w0[q]),
-                              theta=float(theta_of(out_f[q, 2], out_f[q, 3])),
-                              omega=float(out_f[q, 3]), n_orbits=k, reason=REASONS[reason],
-                              capture_orbit=onset if reason == REASON_CAPTURED else None,
-                              omega_min=float(out_f[q, 0]), omega_max=float(out_f[q, 1]),
-                              last_theta=lt, last_omega=ring_w[:m + 1].copy()))
-    return res
-
-
-def walk(table, theta0, omega0, max_orbits, detector=CaptureDetector(), keep=2000):
-    """One walk (``walk_many`` with one initial state); returns a ``fastmap.WalkResult``."""
-    theta0 = check_finite("theta0", theta0)
-    omega0 = check_finite("omega0", omega0)
-    return walk_many(table, [theta0], [omega0], max_orbits, detector, keep, lanes=1)[0]
-
-
-def trial_group(task):
-    """Walks of a group of trials (module level, so that process pools and Dask run it).
-
-    ``task`` = (table, master_seed, trial indices, max_orbits, detector, keep,
-    omega_range, lanes).  Returns one dict per trial (``WalkResult`` fields plus
-    ``trial``); a trial's result depends on (master_seed, index) only.
-    """
-    table, seed, trials, max_orbits, detector, keep, omega_range, lanes = task
-    th0, om0 = initial_states(seed, trials, omega_range)
-    out = []
-    for i, r in zip(trials, walk_many(table, th0, om0, max_orbits, detector, keep, lanes)):
-        d = asdict(r)
-        d["trial"] = int(i)
-        out.append(d)
-    return out
-
-
-def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=CaptureDetector(),
-                 keep=2000, omega_range=(0.0, 970.0), executor=None, n_workers=None,
-                 checkpoint_dir=None, group_size=32, lanes=8, progress=True, first_trial=0):
-    """N independent walks of the published map from random initial conditions.
-
-    The same protocol as ``fastmap.run_ensemble``: trial ``i`` draws (θ0, ω0) from
-    ``ensemble.trial_rng(master_seed, i)`` (``fastmap.random_initial``: θ0 uniform in
-    [0, π), ω0 uniform in ``omega_range``, units of n), so results depend on
-    (master_seed, i) only — not on the executor, the workers, the grouping or the
-    order — and the two ensembles with one seed start from the same states.
-
-    Parameters
-    ----------
-    table : PublishedTable
-    n_trials : int
-        Trials (>= 0).
-    max_orbits : int
-        Orbits per trial at most (>= 1).
-    master_seed : int
-        Master seed (>= 0).
-    detector, keep, lanes
-        As in ``walk_many``.
-    omega_range : (float, float)
-        Range of the initial spin, units of n, inside the table.
-    executor, n_workers, checkpoint_dir, group_size, progress
-        As in ``fastmap.run_ensemble`` (``ensemble.run_tasks``).
-    first_trial : int
-        Run trials ``first_trial … first_trial + n_trials − 1`` (an ensemble extended
-        in stages is the same as one run at once).
-
-    Returns
-    -------
-    list of dict
-        One ``WalkResult`` (as a dict, with ``trial``) per trial, in trial order.
-    """
-    from .run.ensemble import run_tasks
-    table = _check_table(table)
-    n_trials = check_n_orbits(n_trials, "n_trials", 0)
-    max_orbits = check_n_orbits(max_orbits, "max_orbits", 1)
-    master_seed = check_n_orbits(master_seed, "master_seed", 0)
-    group_size = check_n_orbits(group_size, "group_size", 1)
-    lanes = check_n_orbits(lanes, "lanes", 1)
-    keep = check_n_orbits(keep, "keep", 4)
-    detector = _check_detector(detector)
-    if len(omega_range) != 2:
-        raise ValueError(f"omega_range must be (lo, hi), got {omega_range!r}")
-    lo = check_finite("omega_range[0]", omega_range[0])
-    hi = check_finite("omega_range[1]", omega_range[1])
-    if not table.omega_min <= lo <= hi <= table.omega_max:
-        raise ValueError(f"omega_range {omega_range} must lie inside the table "
-                         f"[{table.omega_min}, {table.omega_max}] n")
-    first_trial = check_n_orbits(first_trial, "first_trial", 0)
-    end = first_trial + n_trials
-    groups = [list(range(g, min(g + group_size, end)))
-              for g in range(first_trial, end, group_size)]
-    tasks = [(table, master_seed, g, max_orbits, detector, keep, (lo, hi), lanes)
-             for g in groups]
-    job = {"kind": "published.run_ensemble", "kernel": KERNEL_VERSION, "table": table.key(),
-           "seed": master_seed, "first_trial": first_trial, "max_orbits": max_orbits, "detector": detector.key(),
-           "keep": keep, "omega_range": [lo, hi], "group_size": group_size}
-    res = run_tasks(trial_group, tasks, executor=executor, n_workers=n_workers,
-                    checkpoint_dir=checkpoint_dir,
-                    job_key=job if checkpoint_dir is not None else None,
-                    batch_size=1, desc=f"{n_trials} published walks", progress=progress)
-    return [d for grp in res for d in grp]
-
-
-# ----------------------------------------------------------------------------- statistics
-
-def pack(results, keep):
-    """Ensemble results (list of dicts from ``run_ensemble``) as arrays, shape (n,)
-    per field; ``last_theta`` / ``last_omega`` padded with NaN to (n, keep + 1).
-    ``capture_orbit`` is −1 for walks that were not captured."""
-    n = len(results)
-    out = {k: np.array([r[k] for r in results]) for k in
-           ("trial", "theta0", "omega0", "theta", "omega", "n_orbits", "omega_min", "omega_max")}
-    out["reason"] = np.array([r["reason"] for r in results])
-    out["capture_orbit"] = np.array([-1 if r["capture_orbit"] is None else r["capture_orbit"]
-                                     for r in results], dtype=np.int64)
-    lt = np.full((n, keep + 1), np.nan)
-    lw = np.full((n, keep + 1), np.nan)
-    for i, r in enumerate(results):
-        m = r["last_theta"].size
-        lt[i, :m] = r["last_theta"]
-        lw[i, :m] = r["last_omega"]
-    out["last_theta"] = lt
-    out["last_omega"] = lw
-    return out
-
-
-def summarize(packed, max_orbits, *, theta_concentration=0.5, low_end_max_n=100.0):
-    """Capture statistics of a packed ensemble, the way ``notebooks/captures.py`` counts.
-
-    Capture time = the orbit at which the quiet run began; quantiles (``inverted_cdf``)
-    count uncaptured walks as later than ``max_orbits`` (a quantile among them is
-    None).  Each captured end state is named by ``classify.classify`` from its last
-    K states (``theta_concentration`` as in captures.py); one whose mean spin is below
-    ``low_end_max_n`` is a low-end stall whatever the classifier says.
-
-    Returns
-    -------
-    dict
-        ``n_trials``, ``max_orbits``, fractions ``captured`` / ``left_table`` /
-        ``max_orbits_reached``, ``capture_orbits_q25`` / ``q50`` / ``q90`` (orbits),
-        ``regular_fraction`` (of all trials) and the other kinds, ``regular_median``
-        (capture orbits of the regular ones), the ω range walked (units of n).
-    """
-    from . import classify
-    reason = packed["reason"]
-    cap = reason == "captured"
-    onset = np.where(cap, packed["capture_orbit"], np.inf).astype(float)
-    kinds = []
-    for i in np.nonzero(cap)[0]:
-        th, om = packed["last_theta"][i], packed["last_omega"][i]
-        ok = np.isfinite(th)
-        c = classify.classify(th[ok], om[ok], theta_concentration=theta_concentration)
-        kinds.append("low_end" if float(np.mean(om[ok])) < low_end_max_n else c.kind)
-    kinds = np.array(kinds, dtype=object)
-    n = reason.size
-
-    def q(x, p):
-        if x.size == 0:
-            return None
-        v = float(np.quantile(x, p, method="inverted_cdf"))
-        return v if math.isfinite(v) else None
-
-    reg = onset[np.nonzero(cap)[0][kinds == "regular"]] if kinds.size else np.zeros(0)
-    out = {"n_trials": int(n), "max_orbits": float(max_orbits),
-           "fraction_captured": float(np.mean(cap)),
-           "fraction_left_table": float(np.mean(reason == "left_table")),
-           "fraction_max_orbits": float(np.mean(reason == "max_orbits")),
-           "capture_orbits_q25": q(onset, 0.25), "capture_orbits_q50": q(onset, 0.5),
-           "capture_orbits_q90": q(onset, 0.9),
-           "regular_capture_orbits_median": q(reg, 0.5),
-           "regular_capture_orbits_q90": q(reg, 0.9),
-           "omega_min_n": float(np.min(packed["omega_min"])),
-           "omega_max_n": float(np.max(packed["omega_max"])),
-           "orbits_simulated": float(np.sum(packed["n_orbits"]))}
-    for k in ("regular", "switching", "jumping", "chaotic", "low_end"):
-        out[("unclassified" if k == "chaotic" else k) + "_fraction"] = \
-            float(np.sum(kinds == k) / n) if n else 0.0
-    out["end_spins_captured_n"] = [float(np.nanmean(packed["last_omega"][i]))
-                                   for i in np.nonzero(cap)[0]]
-    out["end_kinds_captured"] = [str(k) for k in kinds]
-    return out
-
+# ----------------------------------------------------------------------------- command line
 
 def main(argv=None):
-    """Build (or load) the published table and run the captures ensemble on it.
+    """Build (or load) the published table: ``python -m hy51lib.published [--workers N]``.
 
-    ``python -m hy51lib.published --stages 64 512 --max-orbits 2.5e8 --out published_ensemble``
-    runs trials 0–63, writes ``<out>.npz`` (the packed per-walk results) and
-    ``<out>.json`` (the summary), then extends the ensemble to trials 0–511 and
-    rewrites both.
-    The protocol defaults are those of ``notebooks/captures.py`` (master seed 2006,
-    ω0 uniform in [0, 970] n, the published detector, K = 2000 last states).
+    The build is checkpointed, so this resumes one that an import started (or an
+    interrupted run).  The ensembles on the table are run by the captures study
+    (``studies.captures``, ``map_kinds``) through ``fastmap.run_ensemble``.
     """
     import argparse
-    import json
-    from .run.store import to_jsonable
-    ap = argparse.ArgumentParser(description=main.__doc__)
-    ap.add_argument("--stages", type=int, nargs="+", default=[64])
-    ap.add_argument("--max-orbits", type=float, default=2.5e8)
-    ap.add_argument("--seed", type=int, default=2006)
-    ap.add_argument("--workers", type=int, default=0)
-    ap.add_argument("--group-size", type=int, default=8)
-    ap.add_argument("--keep", type=int, default=2000)
-    ap.add_argument("--out", default="published_ensemble")
-    ap.add_argument("--grid", type=float, nargs=5, default=None,
-                    metavar=("OMEGA_LO", "OMEGA_HI", "N_OMEGA", "N_PHI", "RTOL"),
-                    help="another grid than the published one (smoke tests)")
-    args = ap.parse_args(argv)
-    grid = PUBLISHED if args.grid is None else PublishedGrid(
-        args.grid[0], args.grid[1], int(args.grid[2]), int(args.grid[3]), args.grid[4])
     from .run.ensemble import default_workers
-    from .run.paths import cache_folder
-    workers = args.workers or default_workers()
-    t0 = time.perf_counter()
-    table = load_or_build(grid, n_workers=workers)
-    table_seconds = time.perf_counter() - t0
-    det = CaptureDetector(band_n=2.0, rate_rad_per_day=1e-4, quiet_orbits=200_000)
-    max_orbits = int(args.max_orbits)
-    res, done, seconds, cpu = [], 0, 0.0, 0.0
-    for stage in args.stages:
-        if stage <= done:
-            continue
-        t0, c0 = time.perf_counter(), time.process_time()
-        res += run_ensemble(table, stage - done, max_orbits, args.seed, detector=det,
-                            keep=args.keep, omega_range=(0.0, 970.0), n_workers=workers,
-                            group_size=args.group_size, first_trial=done,
-                            checkpoint_dir=cache_folder("paper", "published-checkpoints"))
-        seconds += time.perf_counter() - t0
-        cpu += time.process_time() - c0
-        done = stage
-        packed = pack(res, args.keep)
-        save_npz(f"{args.out}.npz", **packed)
-        summ = summarize(packed, max_orbits)
-        summ.update({"master_seed": args.seed, "table": str(table.path),
-                     "table_info": table.info, "table_load_or_build_seconds": table_seconds,
-                     "ensemble_seconds": seconds, "ensemble_cpu_seconds": cpu,
-                     "workers": workers,
-                     "ns_per_orbit_cpu": 1e9 * cpu / max(summ["orbits_simulated"], 1.0)})
-        with open(f"{args.out}.json", "w") as fh:
-            json.dump(to_jsonable(summ), fh, indent=1)
-        print(json.dumps(to_jsonable({k: v for k, v in summ.items()
-                                      if not k.startswith("end_")}), indent=1), flush=True)
-    return summ
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("--workers", type=int, default=0, help="0: all cores")
+    args = ap.parse_args(argv)
+    t = load_or_build(n_workers=args.workers or default_workers())
+    print(t)
+    return t
 
 
 if __name__ == "__main__":

@@ -86,34 +86,25 @@ images differ by the fit error, ~1e-6 n at 800 n).
 from __future__ import annotations
 
 import math
-import warnings
-from dataclasses import asdict
 
 import numpy as np
 
-from . import fastmap
-from ._validate import check_finite, check_n_orbits
-from .core.tuplemap import phi_of, theta_of
-from .fastmap import (CaptureDetector, WalkResult, REASON_CAPTURED, REASON_LEFT_TABLE,
-                      initial_states)
+from ._validate import check_finite
+from .core.tuplemap import KERNEL_VERSION as _WALK_KERNEL
+from .core.tuplemap import REASONS as _WALK_REASONS
+from .core.tuplemap import phi_of, reduce_theta, reduce_thetas, theta_of
 from .tables import HEADER, Table
 from .core.genfunc import (HEADER_G, NEWTON_MAXIT, NEWTON_TOL, REASON_NEWTON, gf_assemble,
                            gf_chol_solve, gf_eval_many, gf_gall_many, gf_gband_many_k,
                            gf_penalty, gf_replay, gf_run_lanes, gf_step)
 
-__all__ = ["SymplecticMap", "build", "step", "iterate", "walk", "walk_many", "run_ensemble",
-           "trial_group", "REASONS", "REASON_NEWTON", "KERNEL_VERSION", "NEWTON_TOL",
+__all__ = ["SymplecticMap", "build", "step", "REASONS", "REASON_NEWTON", "KERNEL_VERSION", "NEWTON_TOL",
            "NEWTON_MAXIT", "HEADER_G"]
 
 
-def _reduce(theta):
-    """θ mod π in [0, π) (the arithmetic of ``fastmap``'s reduction, so starts agree)."""
-    t = theta - math.pi * math.floor(theta / math.pi)
-    return 0.0 if t >= math.pi or t < 0.0 else t
-
 #: Bumped whenever a change can alter walks.
 KERNEL_VERSION = 1
-REASONS = {**fastmap.REASONS, REASON_NEWTON: "newton_failed"}
+REASONS = {**_WALK_REASONS, REASON_NEWTON: "newton_failed"}
 
 
 assert HEADER == 16         # gf_seed_dw walks the table's headers with this stride
@@ -355,6 +346,38 @@ class SymplecticMap:
         det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
         return J, det
 
+    # -- the fast-map protocol (``fastmap.iterate`` / ``walk_many`` / ``run_ensemble``) --
+    kind = "symplectic"
+    reasons = REASONS
+
+    def walk_kernel(self, theta0, omega0, max_orbits, band, rate, quiet, lanes, keep, snap,
+                    out_i, out_f):
+        """Run ``core.genfunc.gf_run_lanes`` on validated arrays."""
+        tab, gp, seam, wmin, wmax = self.kernel_args
+        empty = np.empty(0)
+        gf_run_lanes(tab, gp, seam, wmin, wmax, reduce_thetas(theta0), omega0, max_orbits,
+                     band, rate, quiet, lanes, keep, snap, out_i, out_f, 0, 1, empty, empty)
+
+    def record_kernel(self, theta0, omega0, n_orbits, start, stride, rec_ph, rec_w):
+        """States ``start + j·stride`` of one walk (the walkers' loop, detector off):
+        (recorded, orbits run, reason code)."""
+        tab, gp, seam, wmin, wmax = self.kernel_args
+        snap = np.zeros((1, 3))
+        out_i = np.zeros((1, 3), dtype=np.int64)
+        out_f = np.zeros((1, 4))
+        m = gf_run_lanes(tab, gp, seam, wmin, wmax, reduce_thetas([theta0]), np.array([omega0]),
+                         n_orbits, np.inf, 0.0, n_orbits + 1, 1, n_orbits + 1, snap, out_i,
+                         out_f, start, stride, rec_ph, rec_w)
+        return m, int(out_i[0, 0]), int(out_i[0, 1])
+
+    def replay_kernel(self, phi, w, n, ring_ph, ring_w, ring_dth):
+        tab, gp, seam, _, _ = self.kernel_args
+        return gf_replay(tab, gp, seam, phi, w, n, ring_ph, ring_w, ring_dth)
+
+    def ensemble_key(self):
+        return {"kind": "symplectic.run_ensemble", "kernel": KERNEL_VERSION, "map": self.key(),
+                "fastmap_kernel": _WALK_KERNEL}
+
     def key(self):
         from .run.store import stable_hash
         return {"kind": "hy51lib.symplectic", "kernel": KERNEL_VERSION,
@@ -398,149 +421,7 @@ def step(smap, theta, omega):
         raise ValueError(f"omega = {omega} n is outside the table "
                          f"[{smap.omega_min}, {smap.omega_max}] n")
     tab, gp, seam, _, _ = smap.kernel_args
-    ph1, w1, _, st = gf_step(tab, gp, seam, phi_of(_reduce(theta), omega), omega)
+    ph1, w1, _, st = gf_step(tab, gp, seam, phi_of(reduce_theta(theta), omega), omega)
     if st != 0:
         raise ValueError(f"the step from ({theta}, {omega}) failed: {REASONS[st]}")
     return float(theta_of(ph1, w1)), float(w1)
-
-
-def iterate(smap, theta0, omega0, n_orbits, *, stride=1, start=0):
-    """Iterate the map and record the states (``fastmap.iterate``'s conventions).
-
-    Returns
-    -------
-    theta, omega, orbit : ndarray
-        θ_ap mod π (rad), ω_ap (units of n) and orbit index of every recorded state.
-        A walk that leaves the table or whose step fails stops there (with a warning).
-    """
-    smap = _check_map(smap)
-    theta0 = check_finite("theta0", theta0)
-    omega0 = check_finite("omega0", omega0)
-    n_orbits = check_n_orbits(n_orbits)
-    stride = check_n_orbits(stride, "stride", 1)
-    start = check_n_orbits(start, "start", 0)
-    if not smap.omega_min <= omega0 <= smap.omega_max:
-        raise ValueError(f"omega0 = {omega0} n is outside the table "
-                         f"[{smap.omega_min}, {smap.omega_max}] n")
-    n_rec = 0 if start > n_orbits else (n_orbits - start) // stride + 1
-    rec_ph = np.empty(n_rec)
-    rec_w = np.empty(n_rec)
-    if n_orbits == 0:
-        if n_rec:
-            rec_ph[0], rec_w[0] = _reduce(theta0), omega0
-        return rec_ph, rec_w, np.zeros(n_rec, dtype=np.int64)
-    snap = np.zeros((1, 3))
-    out_i = np.zeros((1, 3), dtype=np.int64)
-    out_f = np.zeros((1, 4))
-    tab, gp, seam, wmin, wmax = smap.kernel_args
-    m = gf_run_lanes(tab, gp, seam, wmin, wmax, np.array([_reduce(theta0)]), np.array([omega0]),
-                   n_orbits, np.inf, 0.0, n_orbits + 1, 1, n_orbits + 1, snap, out_i, out_f,
-                   start, stride, rec_ph, rec_w)
-    rec_th = theta_of(rec_ph[:m], rec_w[:m])
-    orbit = start + stride * np.arange(m)
-    reason = out_i[0, 1]
-    if reason in (REASON_LEFT_TABLE, REASON_NEWTON):
-        warnings.warn(f"the walk stopped at orbit {out_i[0, 0]} ({REASONS[reason]}); "
-                      f"recorded up to the last state inside the table")
-        if m and not (smap.omega_min <= rec_w[m - 1] <= smap.omega_max):
-            m -= 1
-    return rec_th[:m].copy(), rec_w[:m].copy(), orbit[:m]
-
-
-def walk_many(smap, theta0, omega0, max_orbits, detector=CaptureDetector(), keep=2000,
-              lanes=8):
-    """``fastmap.walk_many`` on the symplectic map: a list of ``fastmap.WalkResult``
-    (reason one of ``REASONS``: also ``newton_failed``), independent of ``lanes``."""
-    smap = _check_map(smap)
-    th0 = np.atleast_1d(np.asarray(theta0, dtype=np.float64)).ravel()
-    w0 = np.atleast_1d(np.asarray(omega0, dtype=np.float64)).ravel()
-    if th0.shape != w0.shape or not (np.all(np.isfinite(th0)) and np.all(np.isfinite(w0))):
-        raise ValueError("theta0 and omega0 must be finite arrays of the same length")
-    max_orbits = check_n_orbits(max_orbits, "max_orbits", 1)
-    keep = check_n_orbits(keep, "keep", 4)
-    lanes = check_n_orbits(lanes, "lanes", 1)
-    if not isinstance(detector, CaptureDetector):
-        raise ValueError("detector must be a CaptureDetector")
-    n = th0.size
-    if n == 0:
-        return []
-    K = keep + 1
-    snap = np.zeros((n, 3))
-    out_i = np.zeros((n, 3), dtype=np.int64)
-    out_f = np.zeros((n, 4))
-    th_r = np.array([_reduce(t) for t in th0])
-    tab, gp, seam, wmin, wmax = smap.kernel_args
-    empty = np.empty(0)
-    gf_run_lanes(tab, gp, seam, wmin, wmax, th_r, w0, max_orbits, detector.band_n,
-               detector.rate_n(smap.body), detector.quiet_orbits, lanes, keep,
-               snap, out_i, out_f, 0, 1, empty, empty)
-    ring_ph, ring_w, ring_dth = np.zeros(K), np.zeros(K), np.zeros(K)
-    res = []
-    for q in range(n):
-        k, reason, onset = (int(x) for x in out_i[q])
-        k0 = int(snap[q, 2])
-        m = gf_replay(tab, gp, seam, snap[q, 0], snap[q, 1], k - k0, ring_ph, ring_w, ring_dth)
-        if not (ring_ph[m] == out_f[q, 2] and ring_w[m] == out_f[q, 3]):
-            raise RuntimeError(f"trial {q}: the replay of the last {m} orbits does not end in "
-                               f"the walk's final state")
-        th_first = float(theta_of(ring_ph[0], ring_w[0]))
-        lt = th_first + np.concatenate(([0.0], np.cumsum(ring_dth[:m])))
-        res.append(WalkResult(theta0=float(th0[q]), omega0=float(w0[q]),
-                              theta=float(theta_of(out_f[q, 2], out_f[q, 3])),
-                              omega=float(out_f[q, 3]), n_orbits=k, reason=REASONS[reason],
-                              capture_orbit=onset if reason == REASON_CAPTURED else None,
-                              omega_min=float(out_f[q, 0]), omega_max=float(out_f[q, 1]),
-                              last_theta=lt, last_omega=ring_w[:m + 1].copy()))
-    return res
-
-
-def walk(smap, theta0, omega0, max_orbits, detector=CaptureDetector(), keep=2000):
-    """One walk (``fastmap.walk`` on the symplectic map)."""
-    theta0 = check_finite("theta0", theta0)
-    omega0 = check_finite("omega0", omega0)
-    return walk_many(smap, [theta0], [omega0], max_orbits, detector, keep, lanes=1)[0]
-
-
-def trial_group(task):
-    """Walks of a group of trials (``fastmap.trial_group`` on the symplectic map)."""
-    smap, seed, trials, max_orbits, detector, keep, omega_range, lanes = task
-    th0, om0 = initial_states(seed, trials, omega_range)
-    out = []
-    for i, r in zip(trials, walk_many(smap, th0, om0, max_orbits, detector, keep, lanes)):
-        d = asdict(r)
-        d["trial"] = int(i)
-        out.append(d)
-    return out
-
-
-def run_ensemble(smap, n_trials, max_orbits, master_seed=0, *, detector=CaptureDetector(),
-                 keep=2000, omega_range=(0.0, 970.0), executor=None, n_workers=None,
-                 checkpoint_dir=None, group_size=32, lanes=8, progress=True):
-    """``fastmap.run_ensemble`` on the symplectic map: trial i's result depends on
-    (master_seed, i) only (initial states from ``fastmap.initial_states``)."""
-    from .run.ensemble import run_tasks
-    smap = _check_map(smap)
-    n_trials = check_n_orbits(n_trials, "n_trials", 0)
-    max_orbits = check_n_orbits(max_orbits, "max_orbits", 1)
-    group_size = check_n_orbits(group_size, "group_size", 1)
-    lanes = check_n_orbits(lanes, "lanes", 1)
-    lo, hi = (check_finite("omega_range[0]", omega_range[0]),
-              check_finite("omega_range[1]", omega_range[1]))
-    if not (smap.omega_min <= lo <= hi <= smap.omega_max):
-        raise ValueError(f"omega_range {omega_range} must lie inside the table "
-                         f"[{smap.omega_min}, {smap.omega_max}] n")
-    if not isinstance(detector, CaptureDetector):
-        raise ValueError("detector must be a CaptureDetector")
-    groups = [list(range(g, min(g + group_size, n_trials)))
-              for g in range(0, n_trials, group_size)]
-    tasks = [(smap, int(master_seed), g, max_orbits, detector, int(keep), (lo, hi), lanes)
-             for g in groups]
-    job = {"kind": "symplectic.run_ensemble", "kernel": KERNEL_VERSION, "map": smap.key(),
-           "fastmap_kernel": fastmap.KERNEL_VERSION, "seed": int(master_seed),
-           "max_orbits": max_orbits, "detector": detector.key(), "keep": int(keep),
-           "omega_range": [lo, hi], "group_size": group_size}
-    res = run_tasks(trial_group, tasks, executor=executor, n_workers=n_workers,
-                    checkpoint_dir=checkpoint_dir,
-                    job_key=job if checkpoint_dir is not None else None,
-                    batch_size=1, desc=f"{n_trials} walks", progress=progress)
-    return [d for grp in res for d in grp]

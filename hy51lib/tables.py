@@ -82,6 +82,8 @@ from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
 from .run.paths import relative
 from .run.store import load_npz, save_npz, stable_hash
 from .core.spline import HEADER, coefficients, direct_many, eval_many, eval_packed, fill_row
+from .core.tuplemap import (KERNEL_VERSION as _WALK_KERNEL, REASONS, reduce_thetas, replay,
+                            run_lanes)
 
 __all__ = ["Band", "GridSpec", "Table", "GRIDS", "load_or_build", "build", "table_path",
            "direct", "fidelity", "map_jacobian_det", "eval_packed", "TABLE_FORMAT_VERSION",
@@ -360,6 +362,40 @@ class Table:
             vals.append((a[:m:ko, ::kp], b[:m:ko, ::kp]))
         return Table(spec, self.body, vals, info=self.info)
 
+    # -- the fast-map protocol: what fastmap.iterate / walk_many / run_ensemble call --
+    #: Which fast map this is (``load_or_build(kind=...)``).
+    kind = "bspline"
+    #: Stop reasons of its walks, by code.
+    reasons = REASONS
+
+    def walk_kernel(self, theta0, omega0, max_orbits, band, rate, quiet, lanes, keep, snap,
+                    out_i, out_f):
+        """Run ``core.tuplemap.run_lanes`` on validated arrays (see ``fastmap.walk_many``)."""
+        tab, itab, wmin, wmax = self.kernel_args
+        empty = np.empty(0)
+        run_lanes(tab, itab, wmin, wmax, reduce_thetas(theta0), omega0, max_orbits, band, rate,
+                  quiet, lanes, keep, snap, out_i, out_f, 0, 1, empty, empty)
+
+    def record_kernel(self, theta0, omega0, n_orbits, start, stride, rec_ph, rec_w):
+        """Record φ, ω of states ``start + j·stride`` of one walk with the walkers' own
+        loop (detector off).  Returns (states recorded, orbits run, reason code)."""
+        tab, itab, wmin, wmax = self.kernel_args
+        snap = np.zeros((1, 3))
+        out_i = np.zeros((1, 3), dtype=np.int64)
+        out_f = np.zeros((1, 4))
+        m = run_lanes(tab, itab, wmin, wmax, reduce_thetas([theta0]), np.array([omega0]),
+                      n_orbits, np.inf, 0.0, n_orbits + 1, 1, n_orbits + 1, snap, out_i, out_f,
+                      start, stride, rec_ph, rec_w)
+        return m, int(out_i[0, 0]), int(out_i[0, 1])
+
+    def replay_kernel(self, phi, w, n, ring_ph, ring_w, ring_dth):
+        """``core.tuplemap.replay``: the last orbits of a walk from its snapshot."""
+        return replay(self.packed, phi, w, n, ring_ph, ring_w, ring_dth)
+
+    def ensemble_key(self):
+        """What of this map enters an ensemble's checkpoint key."""
+        return {"kind": "fastmap.run_ensemble", "kernel": _WALK_KERNEL, "table": self.key()}
+
     def __repr__(self):
         bands = ", ".join(f"[{b.omega_lo:g}, {b.omega_hi:g}] n step {b.step:g} x {b.n_phi} φ"
                           for b in self.spec.bands)
@@ -492,30 +528,62 @@ def _read(path):
     return Table(spec, body, vals, path=path, info=meta.get("info"))
 
 
-def load_or_build(body=HY51, mode="paper", *, spec=None, cache_dir=None, n_workers=None,
-                  executor=None, progress=True, verbose=True):
-    """The table of a mode, from the cache or built (and cached) by direct integration.
+#: The kinds of fast map ``load_or_build`` makes, all walked by ``fastmap``: our banded
+#: φ-periodic B-spline table, the area-preserving map of ``hy51lib.symplectic`` and the
+#: authors' published table (``hy51lib.published``).
+KINDS = ("bspline", "symplectic", "published")
+
+
+def load_or_build(body=HY51, mode="paper", *, kind="bspline", spec=None, cache_dir=None,
+                  n_workers=None, executor=None, progress=True, verbose=True, seam=800.0):
+    """The fast map of a mode, from the cache or built (and cached) by direct integration.
 
     Parameters
     ----------
     body : Body
         Orbit and shape (default 2006 HY51, σ = 0.2).
     mode : {"paper", "ci"}
-        Which grid (``GRIDS[mode]``) and which cache folder (``.cache/<mode>/tables``).
-    spec : GridSpec, optional
+        Which grid (``GRIDS[mode]``; ``published.GRIDS[mode]`` for ``kind="published"``)
+        and which cache folder (``.cache/<mode>/tables``, ``.../published``).
+    kind : {"bspline", "symplectic", "published"}
+        ``"bspline"``: our banded, φ-periodic bicubic B-spline ``Table`` (the default).
+        ``"symplectic"``: ``symplectic.SymplecticMap`` fitted to that table's samples
+        (area-preserving above ``seam``; no further integration).  ``"published"``: the
+        authors' table and FITPACK interpolant (``published.PublishedTable``).  Every
+        kind walks through ``fastmap.iterate`` / ``walk_many`` / ``run_ensemble``.
+    spec : GridSpec or published.PublishedGrid, optional
         A grid other than the mode's (cached in the mode's folder under its own hash).
     cache_dir : path, optional
-        Instead of ``.cache/<mode>/tables``.
+        Instead of the mode's folder.
     n_workers, executor, progress
         As in ``build``.
+    seam : float
+        ``kind="symplectic"`` only: the spin (units of n) from which on steps are
+        area-preserving (``symplectic.SymplecticMap.from_table``).
 
     Returns
     -------
-    Table
+    Table, SymplecticMap or PublishedTable
         ``table.evaluate(omega, phi)`` → (dω in units of n, δφ in rad).
     """
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     if mode not in GRIDS:
         raise ValueError(f"mode must be one of {tuple(GRIDS)}, got {mode!r}")
+    if kind == "published":
+        from . import published
+        grid = published.GRIDS[mode] if spec is None else spec
+        if cache_dir is None:
+            from .run.paths import cache_folder
+            cache_dir = cache_folder(mode, "published")
+        return published.load_or_build(grid, body, cache_dir=cache_dir, n_workers=n_workers,
+                                       executor=executor, progress=progress, verbose=verbose)
+    if kind == "symplectic":
+        from . import symplectic
+        seam = check_finite("seam", seam)
+        base = load_or_build(body, mode, spec=spec, cache_dir=cache_dir, n_workers=n_workers,
+                             executor=executor, progress=progress, verbose=verbose)
+        return symplectic.build(base, seam)
     spec = GRIDS[mode] if spec is None else spec
     if not isinstance(spec, GridSpec):
         raise ValueError("spec must be a GridSpec")

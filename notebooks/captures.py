@@ -88,6 +88,15 @@ convergence_levels = [[[2, 2, 2, 2], [1, 1, 1, 1]],
                       [[2, 2, 2, 2], [2, 2, 2, 2]],
                       [[2, 4, 4, 4], [2, 2, 2, 2]]]
 bootstrap = 2000                # resamples for the 95 % intervals
+map_kinds = ["symplectic", "published"]  # other fast maps walked by the same protocol
+symplectic_trials = 128         # ... trials on the area-preserving map (hy51lib.symplectic)
+symplectic_max_orbits = 50_000_000   # ... orbits per trial there
+published_trials = 512          # ... trials on the authors' own map (hy51lib.published)
+published_max_orbits = 250_000_000   # ... orbits per trial there
+arbiter_captures = 48           # ODE arbiter: the first captures of each map examined
+arbiter_ode_orbits = 10_000     # ... orbits of direct integration forward and backward
+arbiter_gali_orbits = 2000      # ... orbits of GALI(2) (Taylor tangent kernel)
+arbiter_map_orbits = 1_000_000  # ... orbits of the map from the state moved by 1e-10 n
 n_workers = 0                   # 0: all cores
 
 # %%
@@ -115,6 +124,7 @@ import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 
+from hy51lib.publish import report
 from hy51lib.run import outputs, paths
 
 SECTION = "captures"
@@ -122,16 +132,19 @@ res = study.compute(params)
 R = res["results"]
 table = res["table"]
 
-
-def show(keys, fmt="{:.4g}"):
-    """One line per statistic: name and value (lists and None as they are)."""
-    for k in keys:
-        v = R.get(k)
-        print(f"  {k:36s} {fmt.format(v) if isinstance(v, float) else v}")
+def show(keys):
+    print(report.text_table({"": R}, keys, width=24))
 
 
 print(table)
 print(f"detector centre rate = {res['detector_rate_n']:.6f} n per orbit")
+
+# %% [markdown]
+# ## The answer, first
+# Written by the study from the numbers of §6 (the three maps and the ODE as arbiter):
+
+# %%
+print(R["verdict"])
 
 # %% [markdown]
 # ## 1. The table
@@ -150,15 +163,13 @@ fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [
 im = axes[0].pcolormesh(imp["phi"], imp["omega"], imp["dw"], shading="auto", cmap="RdBu_r",
                         norm=matplotlib.colors.SymLogNorm(linthresh=1e-2, vmin=-100, vmax=100))
 fig.colorbar(im, ax=axes[0], label=r"$d\omega$ (n)")
-axes[0].set_ylabel(r"$\omega_{\rm ap}$ (n)")
+axes[0].set(xlabel=r"$\varphi$ (rad)", ylabel=r"$\omega_{\rm ap}$ (n)")
 for w0, d in imp["profiles"].items():
     m = np.nanmax(np.abs(d)) if np.isfinite(d).any() else np.nan
     axes[1].plot(imp["phi"], d / max(m, 1e-12),
                  label=rf"$\omega_{{\rm ap}}$ = {w0:g} n (max $|d\omega|$ = {m:.3g} n)")
-axes[1].set_ylabel(r"$d\omega$ / max $|d\omega|$ (dimensionless)")
+axes[1].set(xlabel=r"$\varphi$ (rad)", ylabel=r"$d\omega$ / max $|d\omega|$ (dimensionless)")
 axes[1].legend(fontsize=7)
-for ax in axes:
-    ax.set_xlabel(r"$\varphi$ (rad)")
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "impulse", mode)
 plt.show()
@@ -176,10 +187,9 @@ ax.semilogy(fid["omega"], np.abs(fid["dw_table"] - fid["dw_direct"]) + 1e-16, ".
             label="random off-grid point")
 ax.hlines(1e-4, 800.0, fid["omega"].max(), color="0.5", ls="--", lw=0.8,
           label="requirement above 800 n (1e-4 n)")
-ax.set_xlabel(r"$\omega_{\rm ap}$ (n)")
-ax.set_ylabel(r"|table − direct| of $d\omega$ (n)")
-ax.set_title(f"RMS {fs['rms_n']:.2g} n overall ({fs['relative_rms']:.1e} of RMS dω), "
-             f"{fs['rms_high_n']:.2g} n above 800 n", fontsize=9)
+ax.set(xlabel=r"$\omega_{\rm ap}$ (n)", ylabel=r"|table − direct| of $d\omega$ (n)",
+       title=f"RMS {fs['rms_n']:.2g} n overall ({fs['relative_rms']:.1e} of RMS dω), "
+             f"{fs['rms_high_n']:.2g} n above 800 n")
 ax.legend(fontsize=7)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "fidelity", mode)
@@ -189,8 +199,7 @@ plt.show()
 # ## 2. The ensemble
 
 # %%
-reason = res["walks"]["reason"]
-print({str(r): int(np.sum(reason == r)) for r in np.unique(reason)})
+print(collections.Counter(str(r) for r in res["walks"]["reason"]))
 print(f"{R['orbits_simulated']:.3e} orbits in {R['ensemble_seconds']:.1f} s: "
       f"{R['ns_per_orbit_core']:.1f} ns per orbit per core (CPU time), "
       f"{R['ns_per_orbit_core_wall']:.1f} (wall × workers)")
@@ -212,8 +221,7 @@ print(f"{R['orbits_simulated']:.3e} orbits in {R['ensemble_seconds']:.1f} s: "
 # the final state; *escaped* when ω leaves ±`band_n` of the end state's mean.
 
 # %%
-kinds = res["kinds"]
-print({str(k): int(np.sum(kinds == k)) for k in np.unique(kinds)})
+print(collections.Counter(str(k) for k in res["kinds"]))
 print("confirmed by direct integration:", int(np.sum(res["confirm"]["confirmed"])), "of",
       res["confirm"]["confirmed"].size, "| escaped within", continue_orbits,
       "more map orbits:", int(np.sum(res["escape"]["escaped"])))
@@ -256,11 +264,8 @@ for x, lab in ((onset, f"all trials ({n_trials})"), (reg_on, f"the {reg_on.size}
     ax.semilogx(grid, [np.mean(x > g) for g in grid] if x.size else np.nan * grid, label=lab)
 for q, ls in ((25, ":"), (50, "-.")):
     if R[f"capture_orbits_q{q}"]:
-        ax.axvline(R[f"capture_orbits_q{q}"], color="0.5", lw=0.8, ls=ls,
-                   label=f"{q} % of all trials captured")
-ax.set_xlabel("orbit number (capture onset)")
-ax.set_ylabel("fraction not captured")
-ax.set_ylim(0, 1.02)
+        ax.axvline(R[f"capture_orbits_q{q}"], color="0.5", lw=0.8, ls=ls, label=f"{q} % of all trials captured")
+ax.set(xlabel="orbit number (capture onset)", ylabel="fraction not captured", ylim=(0, 1.02))
 ax.legend(fontsize=8)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "survival", mode)
@@ -278,13 +283,11 @@ ex = res["example"]
 fig, axes = plt.subplots(2, 1, figsize=(7.5, 6))
 axes[0].plot(ex["k"] / 1e6, ex["omega"], ".", ms=0.5, color="tab:blue", alpha=0.6,
              label=f"aphelion spin (every {max(1, ex['end'] // 60_000)}th orbit)")
-axes[0].set_xlabel(r"orbit number ($10^6$)")
-axes[0].set_title(f"trial {ex['trial']}: captured after {ex['onset']:.3g} orbits ({ex['label']})"
-                  if ex["captured"] else f"trial {ex['trial']}", fontsize=9)
+axes[0].set(xlabel=r"orbit number ($10^6$)", title=f"trial {ex['trial']}: captured after "
+            f"{ex['onset']:.3g} orbits ({ex['label']})" if ex["captured"] else f"trial {ex['trial']}")
 axes[1].plot(ex["k_zoom"] - ex["onset"], ex["omega_zoom"], ".", ms=1.5, color="tab:blue",
              label="aphelion spin (every orbit)")
-axes[1].set_xlabel(f"orbits since the capture onset (orbit {ex['onset']:,})")
-axes[1].set_title("around the capture", fontsize=9)
+axes[1].set(xlabel=f"orbits since the capture onset (orbit {ex['onset']:,})", title="around the capture")
 for ax, x0, loc in zip(axes, (ex["onset"] / 1e6, 0), ("lower right", "upper right")):
     ax.axvline(x0, color="tab:red", lw=0.8, ls="--", label="capture onset")
     ax.set_ylabel(r"$\omega_{\rm ap}$ (n)")
@@ -308,8 +311,7 @@ if reg_states.size:
             label=[r"$\kappa$:1 (whole multiple of n)", r"$\kappa$:2 (half-integer)"],
             color=["tab:blue", "tab:orange"])
     ax.legend(fontsize=8)
-ax.set_xlabel(r"end state $\langle\omega_{\rm ap}\rangle$ (n)")
-ax.set_ylabel("trials")
+ax.set(xlabel=r"end state $\langle\omega_{\rm ap}\rangle$ (n)", ylabel="trials")
 ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
 ax.ticklabel_format(useOffset=False)
 ax.set_title(f"{reg_states.size} regular resonances of {n_trials} trials", fontsize=9)
@@ -333,10 +335,7 @@ rows = res["convergence"]
 names = ["table"] + [f"L{q}" for q in range(1, len(rows))]
 cols = ("n_points", "rms_n", "rms_high_n", "area_error_rms_high", "fraction_captured",
         "named_fraction", "regular_fraction", "low_end_fraction")
-print("grid  " + "  ".join(cols))
-for t, r in zip(names, rows):
-    print(f"{t:5s} " + "  ".join(f"{r[c]:.3g}" if isinstance(r[c], float) else str(r[c]) for c in cols), f"  ({r['grid']})")
-print("Spearman(captured, |det J - 1|):", R.get("convergence_capture_vs_area_error_spearman"))
+print(report.text_table(dict(zip(names, rows)), cols))
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -353,18 +352,57 @@ for ax, xs, tag in ((axes[0], npts, "rms_n"), (axes[1], ae, "fraction_captured")
     for i, (x, r, t) in enumerate(zip(xs, rows, names)):     # staggered: points may coincide
         ax.annotate(t, (x, r[tag]), textcoords="offset points", xytext=(4, 4 + 8 * (i % 2)), fontsize=7)
     ax.legend(fontsize=7)
-axes[0].set_xlabel("table nodes (direct integrations of one orbit)")
-axes[0].set_ylabel("error (n; det J − 1 dimensionless)")
+axes[0].set(xlabel="table nodes (direct integrations of one orbit)",
+            ylabel="error (n; det J − 1 dimensionless)")
 # whole decades, labelled at their ends only: a narrow log range would crowd minor labels
 axes[1].set_xlim(10 ** np.floor(np.log10(ae.min())), 10 ** np.ceil(np.log10(ae.max())))
 axes[1].xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-axes[1].set_xlabel(r"area-preservation error at high spin, RMS of det $J$ − 1 (dimensionless)")
-axes[1].set_ylabel(f"fraction of {res['convergence_trials']} trials\nby {convergence_max_orbits:.0e} orbits")
+axes[1].set(xlabel=r"area-preservation error at high spin, RMS of det $J$ − 1 (dimensionless)",
+            ylabel=f"fraction of {res['convergence_trials']} trials\nby {convergence_max_orbits:.0e} orbits")
 fig.text(0.01, -0.02, "grids (labels at the points): " + "; ".join(
     f"{t}: {'full table' if t == 'table' else r['grid']} ({r['n_points']} nodes)"
     for t, r in zip(names, rows)), fontsize=7, ha="left", va="top", wrap=True)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "convergence", mode)
+plt.show()
+
+# %% [markdown]
+# ## 6. Three maps, and the equation of motion as the arbiter
+# The same protocol (seeds, detector, census) on two more maps: the area-preserving map
+# of `hy51lib.symplectic` (a generating function fitted to this table's samples; det J
+# = 1 to round-off above 800 n, the plain table below) and the authors' own map
+# (`hy51lib.published`: their 10001 × 151 grid and FITPACK bicubic, not periodic in φ).
+# Then the decisive test, reachability: in the exact dynamics the chaotic sea and the
+# island interiors are disjoint invariant sets, so a genuine capture is a sticky
+# episode, chaotic under the ODE and leaving its band forward and (by time reversal,
+# (t, θ, ω) → (−t, −θ, ω)) backward.  For the first `arbiter_captures` captures of
+# each map, from the map's state at the capture declaration: GALI(2) under the ODE
+# for `arbiter_gali_orbits` orbits (regular if it stays above 1e-10), the ODE forward
+# and backward for `arbiter_ode_orbits` orbits; controls: the ODE from the state at
+# the capture onset, and the map from the declared state moved by 1e-10 n
+# (`hy51lib.studies.arbiter`).  Fractions carry Clopper–Pearson 95 % intervals.
+
+# %%
+K = list(R["ode_arbiter"])
+print(report.text_table({k: R[k] for k in K}, ("n_trials", "max_orbits", "fraction_captured", "fraction_captured_by_5e7",
+      "capture_orbits_q25", "capture_orbits_q50", "regular_fraction", "low_end_fraction",
+      "area_error_rms", "area_error_rms_bulk", "ns_per_orbit_core")))
+print(report.text_table(R["ode_arbiter"], ("n", "regular", "leaves_forward", "leaves_backward",
+      "ode_stays", "control_stays", "map_control_stays", "orbits", "gali_orbits")))
+
+# %%
+fig, axes = plt.subplots(1, len(K), figsize=(4 * len(K), 3.6), squeeze=False)
+for ax, k in zip(axes[0], K):
+    d = res["arbiter"][k]["per_capture"]
+    for j, (m, o) in enumerate(zip(d["example_map_omega"][:2], d["example_ode_omega"][:2])):
+        c = np.nanmean(m)     # each pair about the map's mean spin, so that two pairs share the axes
+        ax.plot(np.arange(m.size) - (m.size - 1), m - c, lw=0.7, label=f"map, trial {d['example_trial'][j]} ({c:.4g} n)")
+        ax.plot(np.arange(o.size), o - c, lw=0.7, ls="--", label="ODE from its capture state")
+    ax.set(title=f"{k} map", xlabel="orbits from the capture declaration",
+           ylabel=r"$\omega_{\rm ap} - \langle\omega_{\rm ap}\rangle_{\rm map}$ (n)")
+    ax.legend(fontsize=6) if d["example_trial"].size else ax.text(0.5, 0.5, "no captures", transform=ax.transAxes)
+fig.tight_layout()
+outputs.savefig(fig, SECTION, "arbiter", mode)
 plt.show()
 
 # %% [markdown]
@@ -393,6 +431,6 @@ plt.show()
 # %%
 out = outputs.save_results(SECTION, mode, R, res["parameters"])
 print("wrote", paths.relative(out))
-show(["n_trials", "max_orbits", "fraction_captured", "regular_fraction", "example_trial",
-      "example_capture_orbits", "convergence_fraction_captured_range", "table_rms_error_n",
-      "wall_seconds", "compute_seconds_total"])
+show(["n_trials", "max_orbits", "fraction_captured", "regular_fraction", "example_trial", "example_capture_orbits",
+      "convergence_fraction_captured_range", "convergence_capture_vs_area_error_spearman",
+      "table_rms_error_n", "wall_seconds", "compute_seconds_total"])

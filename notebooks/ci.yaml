@@ -7,5 +7,5 @@ chain: {scan_lo: 963.2, scan_hi: 965.8, scan_step: 0.1, scan_orbits: 30, n_orbit
 atlas: {omega_min: 963.0, omega_max: 966.0, scan_step: 0.1, n_orbits: 24, zooms: [[963.0, 966.0], [964.0, 965.0]]}
 sigma_e: {n_sigma: 8, n_e: 8, n_scan: 11, bisect_tol: 0.002, bisect_tol_e: 0.0002, boundary_steps: 1, bench_orbits: 5}
 euler3d: {n_orbits: 30, escape_orbits_max: 30, escape_grid_points: 2, escape_families: [paper, omega3], escape_scale_max: {paper: 30.0, omega3: 50.0}, escape_bisect_steps: 1}
-captures: {n_trials: 32, max_orbits: 10000000, fidelity_points: 100, continue_orbits: 1000000, low_end_runs: 2, low_end_orbits: 5000, convergence_trials: 16, convergence_max_orbits: 10000000, convergence_levels: [[[1, 1, 1, 1], [2, 2, 2, 2]]], bootstrap: 500}
+captures: {n_trials: 32, max_orbits: 10000000, fidelity_points: 100, continue_orbits: 1000000, low_end_runs: 2, low_end_orbits: 5000, convergence_trials: 16, convergence_max_orbits: 10000000, convergence_levels: [[[1, 1, 1, 1], [2, 2, 2, 2]]], bootstrap: 500, symplectic_trials: 8, symplectic_max_orbits: 5000000, published_trials: 16, published_max_orbits: 5000000, arbiter_captures: 3, arbiter_ode_orbits: 300, arbiter_gali_orbits: 100, arbiter_map_orbits: 100000}
 explore: {n_orbits: 20}

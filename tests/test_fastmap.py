@@ -164,6 +164,67 @@ def test_eval_copy_in_the_kernel_matches_tables(table):
         assert om[1] == b + d
 
 
+# --------------------------------------------------------------------------- every kind
+
+@pytest.fixture(scope="module")
+def maps(table):
+    """The same synthetic dynamics as each kind of fast map: the B-spline table, the
+    area-preserving map fitted to it (seam 60 n) and a published-style FITPACK table."""
+    from hy51lib import published, symplectic
+    g = published.PublishedGrid(0.0, 200.0, 401, 33)
+    return {"bspline": table, "symplectic": symplectic.build(table, seam=60.0),
+            "published": published.PublishedTable.from_function(g, kicks)}
+
+
+@pytest.mark.parametrize("kind", fastmap.KINDS)
+def test_every_kind_walks_through_the_one_walker(maps, kind):
+    """Each kind: lanes change nothing, ``iterate`` is the walk's trajectory, the last
+    states are the walk's, and an ensemble's trials start where the B-spline ones do
+    whatever the workers."""
+    m = maps[kind]
+    assert m.kind == kind
+    rng = np.random.default_rng(5)
+    th0, w0 = rng.uniform(0, math.pi, 9), rng.uniform(70.0, 190.0, 9)
+    w0[4] = 250.0                                      # starts outside: stops at once
+    det = CaptureDetector(quiet_orbits=400)
+    a = fastmap.walk_many(m, th0, w0, 3000, det, keep=40, lanes=1)
+    b = fastmap.walk_many(m, th0, w0, 3000, det, keep=40, lanes=8)
+    assert [(x.omega, x.theta, x.n_orbits, x.reason) for x in a] == \
+           [(x.omega, x.theta, x.n_orbits, x.reason) for x in b]
+    assert a[4].reason == "left_table" and a[4].n_orbits == 0 and a[4].omega == 250.0
+    for q in range(9):
+        r = a[q]
+        if r.reason == "left_table":
+            continue
+        _, om, orb = fastmap.iterate(m, th0[q], w0[q], r.n_orbits)
+        assert orb[-1] == r.n_orbits and om[-1] == r.omega
+        np.testing.assert_array_equal(om[-r.last_omega.size:], r.last_omega)
+    kw = dict(detector=det, keep=10, omega_range=(70.0, 190.0), progress=False)
+    e1 = fastmap.run_ensemble(m, 6, 2000, 7, n_workers=1, group_size=6, lanes=2, **kw)
+    e2 = fastmap.run_ensemble(m, 6, 2000, 7, n_workers=2, group_size=2, lanes=3, **kw)
+    assert [(x["omega"], x["n_orbits"]) for x in e1] == [(x["omega"], x["n_orbits"]) for x in e2]
+    ref = fastmap.initial_states(7, range(6), (70.0, 190.0))
+    assert np.array_equal([x["omega0"] for x in e1], ref[1])
+
+
+def test_kinds_differ_where_their_maps_do(maps):
+    """Above the seam the symplectic map is its own map (not the table's), below it is
+    the table's, bit for bit; the published interpolant differs from both."""
+    t, s, p = maps["bspline"], maps["symplectic"], maps["published"]
+    run = {k: fastmap.iterate(maps[k], 0.4, 120.0, 200)[1] for k in maps}
+    assert not np.array_equal(run["bspline"], run["symplectic"])
+    assert not np.array_equal(run["bspline"], run["published"])
+    low = [fastmap.iterate(m, 0.4, 20.0, 50)[1] for m in (t, s)]
+    np.testing.assert_array_equal(low[0][:10], low[1][:10])
+
+
+def test_load_or_build_kind_is_validated():
+    with pytest.raises(ValueError, match="kind"):
+        tables.load_or_build(HY51, "ci", kind="cubic")
+    with pytest.raises(ValueError, match="fast map of kind"):
+        fastmap.walk_many(object(), [0.0], [1.0], 10)
+
+
 def test_inputs_are_validated(table):
     with pytest.raises(ValueError):
         fastmap.iterate(table, 0.0, 500.0, 10)

@@ -100,15 +100,27 @@ def test_rank_assignment():
     assert rank("hy51lib.studies.captures") < rank("hy51lib.publish.report")
 
 
+def _inside(mod, folder):
+    """Whether ``mod`` is in ``hy51lib.<folder>`` (the package or below; not a module
+    whose name merely starts alike, like ``hy51lib.published``)."""
+    pkg = f"hy51lib.{folder}"
+    return mod == pkg or mod.startswith(pkg + ".")
+
+
+def test_inside_is_by_package_not_prefix():
+    assert _inside("hy51lib.publish.report", "publish") and _inside("hy51lib.publish", "publish")
+    assert not _inside("hy51lib.published", "publish")
+
+
 @pytest.mark.parametrize("folder", ["studies", "publish", "testing"])
 def test_nothing_outside_a_folder_imports_it(folder):
     # studies return dicts (notebooks save them); publish is the top; testing is for tests.
     bad = {}
     for path in SOURCES:
         mod = module_name(path)
-        if mod.startswith(f"hy51lib.{folder}"):
+        if _inside(mod, folder):
             continue
-        hits = sorted(t for t in imports_of(path) if t.startswith(f"hy51lib.{folder}"))
+        hits = sorted(t for t in imports_of(path) if _inside(t, folder))
         if hits:
             bad[mod] = hits
     assert not bad, bad

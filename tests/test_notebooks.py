@@ -35,7 +35,8 @@ REQUIRED = {
     "captures": ["n_trials", "max_orbits", "fraction_captured", "capture_orbits_q25",
                  "capture_orbits_q50", "capture_orbits_q90", "regular_fraction",
                  "lowest_regular_state_n", "omega_min_n", "omega_max_n",
-                 "ode_confirmed_fraction", "table_rms_error_n", "wall_seconds"],
+                 "ode_confirmed_fraction", "table_rms_error_n", "wall_seconds", "bspline",
+                 "symplectic", "published", "ode_arbiter", "verdict"],
     "explore": ["label", "kind", "commensurability", "omega_spread_n"],
 }
 
@@ -98,6 +99,15 @@ def _captures(doc):
     assert parts == pytest.approx(1.0)
     assert 0.0 <= doc["regular_fraction"] <= doc["fraction_captured"] + 1e-12
     assert doc["omega_max_n"] < 1200 and doc["table_rms_error_high_n"] < 1e-3
+    # every kind of map walked with its block of statistics, and the ODE's counts on it
+    for kind in ("bspline", "symplectic", "published"):
+        b, a = doc[kind], doc["ode_arbiter"][kind]
+        assert b["fraction_captured"] + b["fraction_left_table"] + b["fraction_max_orbits"] == \
+            pytest.approx(1.0)
+        assert a["ode_stays"] + a["leaves_forward"] == a["n"] and a["regular"] <= a["n"]
+    assert doc["bspline"]["fraction_captured"] == doc["fraction_captured"]
+    assert doc["symplectic"]["area_error_rms"] < 1e-6 < doc["bspline"]["area_error_rms"]
+    assert doc["verdict"].endswith(".")
 
 
 def _explore(doc):

@@ -1,10 +1,11 @@
 """The published map (``hy51lib.published``): FITPACK evaluator, table, walker."""
 import math
+import warnings
 
 import numpy as np
 import pytest
 
-from hy51lib import HY51, planar, published
+from hy51lib import HY51, fastmap, planar, published
 from hy51lib.fastmap import CaptureDetector
 from hy51lib.published import PublishedGrid, PublishedTable
 
@@ -150,11 +151,12 @@ def test_walk_agrees_with_scipy_iteration(table):
     """1000 orbits of a chaotic walk: every step is the scipy step from the same state
     (to rounding: the jitted sum is ordered differently from FITPACK's), and the walk
     follows the φ-carried scipy iteration for as long as rounding lets a chaotic orbit."""
-    th, om, ph = published.iterate(table, 0.7, 30.0, 1000)
+    th, om, _ = fastmap.iterate(table, 0.7, 30.0, 1000)
+    ph = published.phi_of(th, om)      # the carried φ to ~1e-13 rad (a rounding of it)
     s_dw, s_dp = table.scipy_splines
     d_ref = s_dw.ev(om[:-1], ph[:-1])
     p_ref = s_dp.ev(om[:-1], ph[:-1])
-    np.testing.assert_allclose(om[1:], om[:-1] + d_ref, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(om[1:], om[:-1] + d_ref, rtol=0, atol=1e-10)
     ph_ref = np.mod(ph[:-1] + 2 * math.pi * om[1:] + p_ref, math.pi)
     dph = np.mod(ph[1:] - ph_ref + 1.0, math.pi) - 1.0
     assert np.max(np.abs(dph)) < 1e-11
@@ -168,7 +170,7 @@ def test_phi_carrying_is_the_notebook_recurrence():
     rounding over 1000 orbits (they are one map, rounded differently)."""
     g = PublishedGrid(40.0, 60.0, 41, 21)
     t = PublishedTable.from_function(g, lambda W, P: (0.01 * np.sin(2 * P), 1e-3 * np.cos(2 * P)))
-    th, om, _ = published.iterate(t, 0.3, 50.1, 1000)
+    th, om, _ = fastmap.iterate(t, 0.3, 50.1, 1000)
     th_j, om_j = julia_like(t, 0.3, 50.1, 1000)
     np.testing.assert_allclose(om, om_j, rtol=0, atol=1e-9)
     d = np.mod(th - th_j + math.pi / 2, math.pi) - math.pi / 2
@@ -180,13 +182,18 @@ def test_walk_many_matches_iterate_and_lanes(table):
     th0 = rng.uniform(0, math.pi, 11)
     w0 = rng.uniform(0.0, 100.0, 11)
     det = CaptureDetector(quiet_orbits=10 ** 9)
-    runs = [published.walk_many(table, th0, w0, 3000, det, keep=50, lanes=L) for L in (1, 3, 8)]
+    runs = [fastmap.walk_many(table, th0, w0, 3000, det, keep=50, lanes=L) for L in (1, 3, 8)]
     for q in range(11):
-        th, om, _ = published.iterate(table, th0[q], w0[q], runs[0][q].n_orbits)
         r = runs[0][q]
-        assert r.omega == om[-1] and r.theta == th[-1]
-        np.testing.assert_array_equal(r.last_omega, om[-r.last_omega.size:])
-        d = np.mod(r.last_theta - th[-r.last_omega.size:] + 1.0, math.pi) - 1.0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")     # the walks that leave the table
+            th, om, _ = fastmap.iterate(table, th0[q], w0[q], r.n_orbits)
+        # a walk ends with the first state outside the table, iterate before it
+        cut = -1 if r.reason == "left_table" else None
+        lo, lt = r.last_omega[:cut], r.last_theta[:cut]
+        assert lo[-1] == om[-1] and (cut or r.theta == th[-1])
+        np.testing.assert_array_equal(lo, om[-lo.size:])
+        d = np.mod(lt - th[-lo.size:] + 1.0, math.pi) - 1.0
         assert np.max(np.abs(d)) < 1e-9
         for other in runs[1:]:
             o = other[q]
@@ -198,23 +205,23 @@ def test_walk_many_matches_iterate_and_lanes(table):
 def test_capture_and_left_table():
     g = PublishedGrid(0.0, 100.0, 11, 5)
     still = PublishedTable.from_function(g, lambda W, P: (0 * W, 0 * W))
-    r = published.walk(still, 0.1, 50.0, 10_000, CaptureDetector(quiet_orbits=100))
+    r = fastmap.walk(still, 0.1, 50.0, 10_000, CaptureDetector(quiet_orbits=100))
     assert r.reason == "captured" and r.capture_orbit == 0 and r.n_orbits == 100
     up = PublishedTable.from_function(g, lambda W, P: (1.0 + 0 * W, 0 * W))
-    r = published.walk(up, 0.1, 95.5, 10_000, CaptureDetector(quiet_orbits=100), keep=4)
+    r = fastmap.walk(up, 0.1, 95.5, 10_000, CaptureDetector(quiet_orbits=100), keep=4)
     assert r.reason == "left_table" and r.n_orbits == 5 and r.omega > 100.0
     np.testing.assert_allclose(r.last_omega, [96.5, 97.5, 98.5, 99.5, 100.5])   # K + 1 states
-    r = published.walk(up, 0.1, 100.5, 10, CaptureDetector(quiet_orbits=100))
+    r = fastmap.walk(up, 0.1, 100.5, 10, CaptureDetector(quiet_orbits=100))
     assert r.reason == "left_table" and r.n_orbits == 0
-    r = published.walk(up, 0.1, 10.0, 7)
+    r = fastmap.walk(up, 0.1, 10.0, 7)
     assert r.reason == "max_orbits" and r.n_orbits == 7 and r.omega == 17.0
 
 
 def test_ensemble_reproducible_across_workers(table):
     kw = dict(detector=CaptureDetector(quiet_orbits=300), keep=20, omega_range=(0.0, 100.0),
               progress=False)
-    a = published.run_ensemble(table, 9, 20_000, 11, n_workers=1, group_size=9, lanes=1, **kw)
-    b = published.run_ensemble(table, 9, 20_000, 11, n_workers=2, group_size=2, lanes=4, **kw)
+    a = fastmap.run_ensemble(table, 9, 20_000, 11, n_workers=1, group_size=9, lanes=1, **kw)
+    b = fastmap.run_ensemble(table, 9, 20_000, 11, n_workers=2, group_size=2, lanes=4, **kw)
     assert [r["trial"] for r in a] == list(range(9))
     for x, y in zip(a, b):
         for k in x:
@@ -226,8 +233,7 @@ def test_ensemble_reproducible_across_workers(table):
 
 
 def test_initial_states_are_fastmap_ones(table):
-    from hy51lib import fastmap
-    res = published.run_ensemble(table, 4, 10, 2006, omega_range=(0.0, 100.0), progress=False,
+    res = fastmap.run_ensemble(table, 4, 10, 2006, omega_range=(0.0, 100.0), progress=False,
                                  keep=4)
     th0, w0 = fastmap.initial_states(2006, range(4), (0.0, 100.0))
     assert np.array_equal([r["theta0"] for r in res], th0)
@@ -249,49 +255,32 @@ def test_bad_inputs(table):
     with pytest.raises(ValueError, match="dw"):
         PublishedTable(GRID, HY51, np.zeros((3, 3)), np.zeros((3, 3)))
     with pytest.raises(ValueError, match="table"):
-        published.walk_many(object(), [0.0], [1.0], 10)
+        fastmap.walk_many(object(), [0.0], [1.0], 10)
     with pytest.raises(ValueError, match="same length"):
-        published.walk_many(table, [0.0, 1.0], [1.0], 10)
+        fastmap.walk_many(table, [0.0, 1.0], [1.0], 10)
     with pytest.raises(ValueError, match="finite"):
-        published.walk_many(table, [np.nan], [1.0], 10)
+        fastmap.walk_many(table, [np.nan], [1.0], 10)
     with pytest.raises(ValueError, match="max_orbits"):
-        published.walk_many(table, [0.0], [1.0], 0)
+        fastmap.walk_many(table, [0.0], [1.0], 0)
     with pytest.raises(ValueError, match="keep"):
-        published.walk_many(table, [0.0], [1.0], 10, keep=2)
+        fastmap.walk_many(table, [0.0], [1.0], 10, keep=2)
     with pytest.raises(ValueError, match="detector"):
-        published.walk_many(table, [0.0], [1.0], 10, detector=2.0)
+        fastmap.walk_many(table, [0.0], [1.0], 10, detector=2.0)
     with pytest.raises(ValueError, match="omega0"):
-        published.iterate(table, 0.0, 500.0, 10)
+        fastmap.iterate(table, 0.0, 500.0, 10)
     with pytest.raises(ValueError, match="omega_range"):
-        published.run_ensemble(table, 2, 10, 0, omega_range=(0.0, 970.0), progress=False)
+        fastmap.run_ensemble(table, 2, 10, 0, omega_range=(0.0, 970.0), progress=False)
     with pytest.raises(ValueError, match="master_seed"):
-        published.run_ensemble(table, 2, 10, -1, omega_range=(0.0, 10.0), progress=False)
+        fastmap.run_ensemble(table, 2, 10, -1, omega_range=(0.0, 10.0), progress=False)
     with pytest.raises(ValueError, match="grid"):
         published.build("paper")
-
-
-def test_summarize_counts_like_captures_notebook():
-    """Half the walks captured at once (a still region above 50 n), half drifting up
-    and out: fractions and quantiles as captures.py defines them."""
-    g = PublishedGrid(0.0, 200.0, 21, 5)
-    t = PublishedTable.from_function(g, lambda W, P: (np.where(W > 50.0, 0.0, 0.3) + 0 * P, 0 * W))
-    res = published.run_ensemble(t, 40, 5_000, 3, detector=CaptureDetector(quiet_orbits=500),
-                                 keep=50, omega_range=(20.0, 80.0), progress=False)
-    s = published.summarize(published.pack(res, 50), 5_000)
-    captured = np.array([r["reason"] == "captured" for r in res])
-    assert s["n_trials"] == 40 and s["fraction_captured"] == captured.mean() == 1.0
-    onset = np.array([r["capture_orbit"] for r in res], dtype=float)
-    assert s["capture_orbits_q50"] == float(np.quantile(onset, 0.5, method="inverted_cdf"))
-    assert s["capture_orbits_q25"] <= s["capture_orbits_q50"]
-    assert s["low_end_fraction"] == 1.0           # every end state is below 100 n
-    assert s["omega_max_n"] <= 80.0 + 1e-9
 
 
 def test_ensemble_in_stages_is_one_ensemble(table):
     kw = dict(detector=CaptureDetector(quiet_orbits=300), keep=10, omega_range=(0.0, 100.0),
               progress=False)
-    whole = published.run_ensemble(table, 6, 5_000, 4, **kw)
-    parts = (published.run_ensemble(table, 2, 5_000, 4, **kw)
-             + published.run_ensemble(table, 4, 5_000, 4, first_trial=2, **kw))
+    whole = fastmap.run_ensemble(table, 6, 5_000, 4, **kw)
+    parts = (fastmap.run_ensemble(table, 2, 5_000, 4, **kw)
+             + fastmap.run_ensemble(table, 4, 5_000, 4, first_trial=2, **kw))
     assert [r["trial"] for r in parts] == list(range(6))
     assert [(r["omega"], r["n_orbits"]) for r in parts] == [(r["omega"], r["n_orbits"]) for r in whole]

@@ -4,7 +4,7 @@ import os
 import numpy as np
 import pytest
 
-from hy51lib import HY51, planar, symplectic, tables
+from hy51lib import HY51, fastmap, planar, symplectic, tables
 from hy51lib.core import genfunc
 from hy51lib.fastmap import CaptureDetector
 from hy51lib.tables import Band, GridSpec, Table
@@ -171,15 +171,15 @@ def test_walks_are_reproducible(smap):
     rng = np.random.default_rng(2)
     th, w = rng.uniform(0, math.pi, 11), rng.uniform(150.0, 300.0, 11)
     det = CaptureDetector(quiet_orbits=3000)
-    a = symplectic.walk_many(smap, th, w, 4000, det, keep=100, lanes=1)
-    b = symplectic.walk_many(smap, th, w, 4000, det, keep=100, lanes=8)
+    a = fastmap.walk_many(smap, th, w, 4000, det, keep=100, lanes=1)
+    b = fastmap.walk_many(smap, th, w, 4000, det, keep=100, lanes=8)
     for x, y in zip(a, b):
         assert (x.theta, x.omega, x.n_orbits, x.reason, x.capture_orbit) == \
                (y.theta, y.omega, y.n_orbits, y.reason, y.capture_orbit)
         assert np.array_equal(x.last_theta, y.last_theta)
         assert np.array_equal(x.last_omega, y.last_omega)
     # iterate runs the same kernel: its last state is the walk's
-    th_i, w_i, orb = symplectic.iterate(smap, th[0], w[0], a[0].n_orbits)
+    th_i, w_i, orb = fastmap.iterate(smap, th[0], w[0], a[0].n_orbits)
     assert w_i[-1] == a[0].omega and th_i[-1] == pytest.approx(a[0].theta, abs=1e-12)
     assert np.array_equal(w_i[-a[0].last_omega.size:], a[0].last_omega)
     # step() is the same map
@@ -190,8 +190,8 @@ def test_walks_are_reproducible(smap):
 def test_ensemble_independent_of_workers(smap):
     kw = dict(detector=CaptureDetector(quiet_orbits=2000), keep=50, omega_range=(150.0, 300.0),
               group_size=3, progress=False)
-    a = symplectic.run_ensemble(smap, 7, 10_000, 11, n_workers=1, lanes=2, **kw)
-    b = symplectic.run_ensemble(smap, 7, 10_000, 11, n_workers=2, lanes=5, **kw)
+    a = fastmap.run_ensemble(smap, 7, 10_000, 11, n_workers=1, lanes=2, **kw)
+    b = fastmap.run_ensemble(smap, 7, 10_000, 11, n_workers=2, lanes=5, **kw)
     assert [(x["trial"], x["omega"], x["n_orbits"], x["reason"]) for x in a] == \
            [(x["trial"], x["omega"], x["n_orbits"], x["reason"]) for x in b]
 
@@ -201,21 +201,21 @@ def test_stop_reasons():
     # a standard-map-like kick near the top: diffuses out of the table
     up = symplectic.build(synthetic(spec, lambda W, P: (0.3 * np.sin(2 * P) + 0 * W, 0 * W)),
                           seam=1.0)
-    r = symplectic.walk(up, 0.1, 98.0, 100_000, CaptureDetector(quiet_orbits=5000))
+    r = fastmap.walk(up, 0.1, 98.0, 100_000, CaptureDetector(quiet_orbits=5000))
     assert r.reason == "left_table" and r.omega > 100.0
     # a constant drift has flux: no periodic G generates it, the fit returns the identity
     drift = symplectic.build(synthetic(spec, lambda W, P: (0.05 + 0 * W, 0 * W)), seam=1.0)
     assert abs(drift.evaluate(50.0, 0.3)[0]) < 1e-6
     # no torque: the residual map is the identity (G = const), captured at once
     free = symplectic.build(synthetic(spec, lambda W, P: (0 * W, 0 * W)), seam=1.0)
-    r = symplectic.walk(free, 0.3, 7.25, 10_000, CaptureDetector(quiet_orbits=500), keep=50)
+    r = fastmap.walk(free, 0.3, 7.25, 10_000, CaptureDetector(quiet_orbits=500), keep=50)
     assert r.reason == "captured" and r.capture_orbit == 0 and r.omega == 7.25
     # a folding map (1 + ∂dω/∂w < 0): no generating function; forced, Newton fails
     fold = synthetic(spec, lambda W, P: (4.0 * np.sin(W) * np.cos(2 * P), 0 * W))
     with pytest.raises(ValueError, match="generating"):
         symplectic.build(fold, seam=1.0)
     m = symplectic.build(fold, seam=1.0, min_D=-np.inf)
-    rs = symplectic.walk_many(m, np.linspace(0, 3, 16), np.linspace(10, 90, 16), 5000,
+    rs = fastmap.walk_many(m, np.linspace(0, 3, 16), np.linspace(10, 90, 16), 5000,
                               CaptureDetector(quiet_orbits=4000), keep=20)
     assert "newton_failed" in {x.reason for x in rs}
     for x in rs:
@@ -234,19 +234,19 @@ def test_bad_input(table, smap):
     with pytest.raises(ValueError):
         symplectic.build(table, seam=60.0, margin=-1.0)
     with pytest.raises(ValueError):
-        symplectic.iterate(smap, 0.0, 500.0, 10)
+        fastmap.iterate(smap, 0.0, 500.0, 10)
     with pytest.raises(ValueError):
-        symplectic.iterate(smap, 0.0, 100.0, -1)
+        fastmap.iterate(smap, 0.0, 100.0, -1)
     with pytest.raises(ValueError):
         symplectic.step(smap, float("inf"), 100.0)
     with pytest.raises(ValueError):
-        symplectic.walk_many(smap, [0.0, 1.0], [100.0], 10)
+        fastmap.walk_many(smap, [0.0, 1.0], [100.0], 10)
     with pytest.raises(ValueError):
-        symplectic.walk(smap, 0.0, 100.0, 10, detector="band")
+        fastmap.walk(smap, 0.0, 100.0, 10, detector="band")
+    with pytest.raises(ValueError, match="fast map of kind"):
+        fastmap.walk(table.packed, 0.0, 100.0, 10)
     with pytest.raises(ValueError):
-        symplectic.walk(table, 0.0, 100.0, 10)
-    with pytest.raises(ValueError):
-        symplectic.run_ensemble(smap, 4, 10, omega_range=(0.0, 100.0))
+        fastmap.run_ensemble(smap, 4, 10, omega_range=(0.0, 100.0))
 
 
 # --------------------------------------------------------------------------- against the ODE

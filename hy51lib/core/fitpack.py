@@ -176,6 +176,40 @@ def fitpack_iterate(cc, tx, ty, rx, ry, nky1, ihx, ihy, wmin, wmax, phi, w, n, o
 
 
 @njit(cache=True, nogil=True)
+def fitpack_record(cc, tx, ty, rx, ry, nky1, ihx, ihy, wmin, wmax, phi, w, n, start, stride,
+                   rec_ph, rec_w):
+    """``n`` orbits of ``fitpack_step`` from (φ, w), recording φ and ω of the states
+    ``start + j·stride`` (state 0 is the initial one) in ``rec_ph`` / ``rec_w`` until
+    they are full.  Stops after the first state outside [wmin, wmax].
+
+    Returns
+    -------
+    m, k : int
+        States recorded; orbits run.
+    left : bool
+        Whether state k lies outside the table (the walk stopped there).
+    """
+    m = 0
+    n_rec = rec_ph.size
+    nxt = start
+    if n_rec > 0 and start == 0:
+        rec_ph[0] = phi
+        rec_w[0] = w
+        m = 1
+        nxt = stride
+    for k in range(1, n + 1):
+        phi, w, _ = fitpack_step(cc, tx, ty, rx, ry, nky1, ihx, ihy, phi, w)
+        if k == nxt and m < n_rec:
+            rec_ph[m] = phi
+            rec_w[m] = w
+            m += 1
+            nxt += stride
+        if not (w >= wmin and w <= wmax):
+            return m, k, True
+    return m, n, False
+
+
+@njit(cache=True, nogil=True)
 def fitpack_replay(cc, tx, ty, rx, ry, nky1, ihx, ihy, phi, w, n, ring_ph, ring_w, ring_dth):
     """Run ``n`` orbits of ``fitpack_step`` from (φ, w) and keep the last m + 1 states
     (m = min(n, K − 1), K = ring size) with the rotations between them.  Returns m."""

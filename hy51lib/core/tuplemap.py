@@ -26,6 +26,12 @@ _U0, _U1, _U2, _U3, _U4, _U5, _U6, _U7, _U8, _U9 = (np.uint64(q) for q in range(
 _UH = np.uint64(HEADER)
 
 
+#: Bumped whenever a change can alter walks of the B-spline map (its arithmetic, the
+#: detector's semantics); part of every cache and checkpoint key of its ensembles
+#: (re-exported as ``fastmap.KERNEL_VERSION``).
+KERNEL_VERSION = 3
+
+
 REASON_MAX_ORBITS = 0
 
 
@@ -98,6 +104,17 @@ def cell(tab, itab, h, w, phi):
     v = phi * tab[h + 2]
     j = min(int(v), itab[h + 4] - 1)
     return u - i, v - j, np.uint64(itab[h + 5] + i * itab[h + 6] + 2 * j)
+
+
+def reduce_theta(theta):
+    """θ mod π in [0, π) of one float (math.floor form; the walkers' starting θ)."""
+    t = theta - math.pi * math.floor(theta / math.pi)
+    return 0.0 if t >= math.pi or t < 0.0 else t
+
+
+def reduce_thetas(theta):
+    """``reduce_theta`` of every element of a 1-D array, as a new float array."""
+    return np.array([reduce_theta(float(t)) for t in theta], dtype=np.float64)
 
 
 def theta_of(phi, w):

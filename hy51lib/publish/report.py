@@ -52,6 +52,18 @@ def _fmt(v):
     return str(v)
 
 
+def text_table(columns, keys, width=12):
+    """A fixed-width text table for a notebook: one row per key, one column per entry
+    of ``columns`` (``{column name: {key: value}}``), values as REPRODUCTION.md writes
+    them (a missing value is "—")."""
+    w0 = max(len(k) for k in keys) + 2
+    lines = [" " * w0 + "".join(f"{c:>{width}s}" for c in columns)]
+    for k in keys:
+        lines.append(f"{k:<{w0}s}" + "".join(f"{_fmt(col.get(k)):>{width}s}"
+                                             for col in columns.values()))
+    return "\n".join(lines)
+
+
 def _compare(row, ours):
     """(difference text, status) of one row."""
     paper = row.get("paper")

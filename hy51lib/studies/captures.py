@@ -41,7 +41,8 @@ __all__ = ["DEFAULTS", "KINDS", "validate", "compute", "load_table", "fidelity",
            "impulse_surface", "area_error", "detector_of", "pack", "run_walks", "census",
            "kinds_of", "confirm_task", "confirm_by_ode", "permanence", "low_end", "quantile",
            "bootstrap_ci", "onsets", "statistics", "truncated_summary", "convergence_study",
-           "convergence_statistics", "example_walk"]
+           "convergence_statistics", "example_walk", "OTHER_MAPS", "map_block", "other_maps",
+           "ode_arbiter", "verdict"]
 
 #: The paper's parameters (the ``parameters`` cell of ``notebooks/captures.py``).
 DEFAULTS = dict(
@@ -73,8 +74,20 @@ DEFAULTS = dict(
                         [[2, 2, 2, 2], [2, 2, 2, 2]],
                         [[2, 4, 4, 4], [2, 2, 2, 2]]],
     bootstrap=2000,                 # resamples for the 95 % intervals
+    map_kinds=["symplectic", "published"],  # other fast maps walked by the same protocol
+    symplectic_trials=128,          # ... trials on the area-preserving map
+    symplectic_max_orbits=50_000_000,   # ... orbits per trial there
+    published_trials=512,           # ... trials on the authors' published map
+    published_max_orbits=250_000_000,   # ... orbits per trial there
+    arbiter_captures=48,            # ODE arbiter: captures examined per map (the first ones)
+    arbiter_ode_orbits=10_000,      # ... orbits forward and backward from each
+    arbiter_gali_orbits=2000,       # ... orbits of GALI(2) from each
+    arbiter_map_orbits=1_000_000,   # ... orbits of the map control (state moved by 1e-10 n)
     n_workers=0,                    # 0: all cores
 )
+
+#: The fast maps the ``map_kinds`` parameter may name (the main ensemble is "bspline").
+OTHER_MAPS = ("symplectic", "published")
 
 #: The names ``census`` gives end states (``"none"``: not captured).
 KINDS = ("regular", "switching", "jumping", "chaotic", "low_end")
@@ -157,7 +170,11 @@ def validate(params) -> dict:
                      ("group_size", 1), ("lanes", 1), ("confirm_orbits", 4),
                      ("continue_orbits", 1), ("low_end_runs", 1), ("low_end_orbits", 1),
                      ("fidelity_points", 1), ("convergence_trials", 1),
-                     ("convergence_max_orbits", 1), ("bootstrap", 1), ("n_workers", 0)):
+                     ("convergence_max_orbits", 1), ("bootstrap", 1), ("n_workers", 0),
+                     ("symplectic_trials", 1), ("symplectic_max_orbits", 1),
+                     ("published_trials", 1), ("published_max_orbits", 1),
+                     ("arbiter_captures", 1), ("arbiter_ode_orbits", 1),
+                     ("arbiter_gali_orbits", 1), ("arbiter_map_orbits", 1)):
         q[name] = check_int(name, p[name], lo)
     q["master_seed"] = check_seed(p["master_seed"], "master_seed")
     q["sigma"] = check_real("sigma", p["sigma"], 0.0, 1.0, lo_open=True)
@@ -173,6 +190,12 @@ def validate(params) -> dict:
     q["fidelity_range"] = _check_range("fidelity_range", p["fidelity_range"],
                                        grid.omega_min, grid.omega_max)
     q["convergence_levels"] = _check_levels(p["convergence_levels"])
+    mk = p["map_kinds"]
+    if (not isinstance(mk, (list, tuple)) or len(set(mk)) != len(mk)
+            or not all(k in OTHER_MAPS for k in mk)):
+        raise ValueError(f"map_kinds must be a list of distinct names from {OTHER_MAPS}, "
+                         f"got {mk!r}")
+    q["map_kinds"] = list(mk)
     return {k: q[k] for k in DEFAULTS}
 
 
@@ -222,18 +245,27 @@ def impulse_surface(table, n_omega=700, n_phi=181, profiles=(14.0, 50.0, 200.0, 
     return {"omega": wg, "phi": pg, "dw": dw, "profiles": prof}
 
 
-def area_error(table):
-    """RMS and mean of det J − 1 of the tabulated one-orbit map at ``AREA_POINTS`` random
-    points of ``AREA_RANGE`` × [0, π) (the exact map has det J = 1; dimensionless).
+def area_error(table, omega_range=AREA_RANGE, phi_margin=0.0):
+    """RMS and mean of det J − 1 of a fast map's one-orbit map at ``AREA_POINTS`` random
+    points of ``omega_range`` × [0, π) (the exact map has det J = 1; dimensionless).
 
-    ``AREA_RANGE`` is cut to the table's range (minus the derivative step) when the
-    table does not cover it (small test tables)."""
-    lo = max(AREA_RANGE[0], table.omega_min + 1e-3)
-    hi = min(AREA_RANGE[1], table.omega_max - 1e-3)
+    ``omega_range`` is cut to the table's range (minus the derivative step) when the
+    table does not cover it (small test tables); (None, None) if nothing is left.
+    ``phi_margin`` > 0 moves the phases into [margin, π − margin] (a map that is not
+    periodic in φ, like the published one, has no derivative across φ = 0 ≡ π)."""
+    lo = max(omega_range[0], table.omega_min + 1e-3)
+    hi = min(omega_range[1], table.omega_max - 1e-3)
+    if not hi > lo:
+        return None, None
     rng = np.random.default_rng(AREA_SEED)
     wa = rng.uniform(lo, hi, AREA_POINTS)
     pa = rng.uniform(0.0, math.pi, wa.size)
+    if phi_margin > 0:
+        pa = np.clip(pa, phi_margin, math.pi - phi_margin)
     d = tables.map_jacobian_det(table, wa, pa) - 1.0
+    d = d[np.isfinite(d)]   # the area-preserving map is undefined where its step fails
+    if not d.size:
+        return None, None
     return float(np.sqrt(np.mean(d ** 2))), float(np.mean(d))
 
 
@@ -754,6 +786,105 @@ def example_walk(table, walks, rows, regular_onset, n_points=60_000, around=3000
             "k": k_x, "omega": om_x, "k_zoom": k_z, "omega_zoom": om_z}
 
 
+# ----------------------------------------------------------------------------- three maps
+
+#: ω range of the area test in the chaotic bulk, where the captures of the maps happen (n).
+AREA_RANGE_BULK = (16.0, 470.0)
+
+#: Keys of ``statistics`` kept in a map's block of the results (the per-capture lists
+#: are left out).
+_BLOCK_SKIP = ("end_states",)
+
+
+def map_block(m, walks, rows, p, n_trials, max_orbits):
+    """The statistics block of one map's ensemble (the keys of the top level, plus the
+    map's area errors, the fraction captured by 5e7 orbits and its walker's speed)."""
+    st = statistics(walks, rows, n_bootstrap=p["bootstrap"])
+    out = {"kind": m.kind, "n_trials": n_trials, "max_orbits": float(max_orbits)}
+    out.update({k: v for k, v in st.items() if k not in _BLOCK_SKIP})
+    cut = truncated_summary(walks, n_trials, min(50_000_000, max_orbits),
+                            p["classify_theta_concentration"], p["low_end_max_n"])
+    out["fraction_captured_by_5e7"] = cut["fraction_captured"]
+    margin = 1e-4 if m.kind == "published" else 0.0
+    out["area_error_rms"], out["area_error_mean"] = area_error(m, phi_margin=margin)
+    out["area_error_rms_bulk"], out["area_error_mean_bulk"] = area_error(
+        m, AREA_RANGE_BULK, phi_margin=margin)
+    orbits = float(walks["n_orbits"].sum())
+    out["orbits_simulated"] = orbits
+    out["ensemble_seconds"] = float(walks["seconds"])
+    out["ns_per_orbit_core"] = 1e9 * float(walks["cpu_seconds"]) / max(orbits, 1.0)
+    return out
+
+
+def other_maps(table, body, p, cache, n_workers, maps=None):
+    """The ensembles of the other fast maps (``map_kinds``), walked like the main one.
+
+    Parameters
+    ----------
+    table : tables.Table
+        The main (B-spline) table; the area-preserving map is fitted to it.
+    maps : dict, optional
+        ``{kind: map}`` to use instead of building them (tests).
+
+    Returns
+    -------
+    dict
+        ``{kind: {"map", "walks", "rows", "block"}}``.
+    """
+    from .. import symplectic
+    out = {}
+    for kind in p["map_kinds"]:
+        if maps is not None and kind in maps:
+            m = maps[kind]
+        elif kind == "symplectic":
+            m = symplectic.build(table)
+        else:
+            m = tables.load_or_build(body, p["mode"], kind=kind, n_workers=n_workers)
+        n, orbits = p[f"{kind}_trials"], p[f"{kind}_max_orbits"]
+        w = run_walks(m, n, orbits, p, cache, n_workers, name=f"captures-{kind}")
+        rows = census(w, p["classify_theta_concentration"], p["low_end_max_n"])
+        out[kind] = {"map": m, "walks": w, "rows": rows,
+                     "block": map_block(m, w, rows, p, n, orbits)}
+    return out
+
+
+def ode_arbiter(maps, body, p, cache, n_workers):
+    """``studies.arbiter.arbiter`` on the captures of every map: ``{kind: verdict}``."""
+    from . import arbiter
+    out = {}
+    for kind, d in maps.items():
+        out[kind] = arbiter.arbiter(
+            d["map"], d["walks"], body, n_captures=p["arbiter_captures"],
+            ode_orbits=p["arbiter_ode_orbits"], gali_orbits=p["arbiter_gali_orbits"],
+            map_orbits=p["arbiter_map_orbits"], band_n=p["band_n"], cache=cache,
+            n_workers=n_workers)
+    return out
+
+
+def verdict(blocks, arbiter_counts):
+    """The one-sentence answer, written from the numbers (no number is typed in).
+
+    The claim made depends on the evidence: a map whose captures the ODE finds mostly
+    regular (on invariant curves no trajectory from the chaotic sea can reach) made
+    them; captures the ODE finds chaotic and leaving the band are sticky episodes."""
+    parts = []
+    for kind, a in arbiter_counts.items():
+        n = a["n"]
+        b = blocks.get(kind, {})
+        if not n:
+            parts.append(f"the {kind} map captured none of its "
+                         f"{b.get('n_trials', 0)} walks")
+            continue
+        share = a["regular"] / n
+        what = ("map-made (regular under the ODE, unreachable from the chaotic sea)"
+                if share > 0.5 else "sticky episodes of the chaotic sea (chaotic under the ODE)")
+        parts.append(f"{a['regular']} of {n} captures of the {kind} map "
+                     f"({100 * b.get('fraction_captured', 0):.0f} % of its walks captured) "
+                     f"are regular under the ODE and {a['leaves_forward']} leave their band "
+                     f"within {a['orbits']} orbits: {what}")
+    return "; ".join(parts) + "."
+
+
 # ----------------------------------------------------------------------------- compute
 
 def _insert_after(d, key, extra):
@@ -766,7 +897,7 @@ def _insert_after(d, key, extra):
     return out
 
 
-def compute(params, *, table=None) -> dict:
+def compute(params, *, table=None, maps=None) -> dict:
     """Run every experiment of the section.
 
     Parameters
@@ -776,6 +907,9 @@ def compute(params, *, table=None) -> dict:
     table : hy51lib.tables.Table, optional
         The map to walk instead of the mode's table (a small grid for tests, another
         grid); its body must be 2006 HY51 with the given ``sigma``.
+    maps : dict, optional
+        ``{kind: map}`` for the other kinds of ``map_kinds`` instead of the mode's
+        (tests); a kind not in it is built.
 
     Returns
     -------
@@ -850,17 +984,35 @@ def compute(params, *, table=None) -> dict:
     stats.update(convergence_statistics(conv_rows))
     stats["table_area_error_rms_high"] = conv_rows[0]["area_error_rms_high"]
 
+    # the same protocol on the other fast maps, and the ODE's verdict on every map's captures
+    others = other_maps(table, body, p, cache, workers, maps=maps)
+    blocks = {"bspline": map_block(table, ens, rows, p, p["n_trials"], p["max_orbits"])}
+    blocks.update({k: d["block"] for k, d in others.items()})
+    arb = ode_arbiter({"bspline": {"map": table, "walks": ens}, **others}, body, p, cache,
+                      workers)
+    stats.update(blocks)
+    stats["ode_arbiter"] = {k: {q: v for q, v in a.items() if q != "per_capture"}
+                            for k, a in arb.items()}
+    stats["verdict"] = verdict(blocks, stats["ode_arbiter"])
+
     stats["wall_seconds"] = time.perf_counter() - t_start      # this call (reads caches)
     # wall time of every computation behind these results, whenever it ran (from the caches)
     stats["compute_seconds"] = {"table_build": info.get("build_seconds"), "ensemble": ens_seconds,
                                 "convergence": conv_seconds, "confirm": float(conf["seconds"]),
                                 "escape": float(esc["seconds"])}
+    for k, d in others.items():
+        stats["compute_seconds"][f"ensemble_{k}"] = float(d["walks"]["seconds"])
+    for k, a in arb.items():
+        stats["compute_seconds"][f"arbiter_{k}"] = float(a["per_capture"]["seconds"])
     stats["compute_seconds_total"] = float(sum(v for v in stats["compute_seconds"].values() if v))
     recorded = {k: p[k] for k in (
         "n_trials", "max_orbits", "sigma", "master_seed", "continue_orbits",
         "convergence_trials", "convergence_max_orbits", "classify_theta_concentration",
         "omega0_range", "band_n", "rate_rad_per_day", "quiet_orbits", "keep",
-        "confirm_orbits", "low_end_max_n", "fidelity_points")}
+        "confirm_orbits", "low_end_max_n", "fidelity_points", "map_kinds",
+        "symplectic_trials", "symplectic_max_orbits", "published_trials",
+        "published_max_orbits", "arbiter_captures", "arbiter_ode_orbits",
+        "arbiter_gali_orbits", "arbiter_map_orbits")}
     recorded.update(table_grid=table.spec.key(), integrator=INTEGRATOR_VERSION)
 
     kinds = kinds_of(rows)
@@ -874,4 +1026,5 @@ def compute(params, *, table=None) -> dict:
             "regular_order": np.array([r["order"] for r in reg]),
             "low_end": low, "confirm": conf, "escape": esc, "example": ex,
             "convergence": conv_rows, "convergence_trials": min(p["convergence_trials"],
-                                                                p["n_trials"])}
+                                                                p["n_trials"]),
+            "maps": others, "arbiter": arb}

@@ -110,7 +110,10 @@ SMALL = dict(mode="ci", n_trials=10, max_orbits=300_000, omega0_range=[956.0, 97
              quiet_orbits=20_000, keep=400, group_size=4, confirm_orbits=40,
              continue_orbits=50_000, low_end_runs=1, low_end_orbits=30, fidelity_points=4,
              fidelity_range=[957.0, 973.0], convergence_trials=4, convergence_max_orbits=300_000,
-             convergence_levels=[[[1], [2]]], bootstrap=100, n_workers=2)
+             convergence_levels=[[[1], [2]]], bootstrap=100, n_workers=2,
+             symplectic_trials=6, symplectic_max_orbits=300_000, published_trials=6,
+             published_max_orbits=300_000, arbiter_captures=3, arbiter_ode_orbits=200,
+             arbiter_gali_orbits=100, arbiter_map_orbits=10_000)
 
 
 @pytest.fixture(scope="module")
@@ -121,10 +124,50 @@ def small_table():
 
 
 @pytest.fixture(scope="module")
-def run(small_table, tmp_path_factory):
+def small_maps(small_table):
+    """The other kinds on the same spins: the area-preserving map fitted to the table
+    (seam 956 n) and a published-style table (1 n × π/12, 273 direct orbits)."""
+    from hy51lib import published, symplectic
+    pt = published.build(published.PublishedGrid(955.0, 975.0, 21, 13, 1e-10), HY51,
+                         n_workers=2, progress=False)
+    return {"symplectic": symplectic.build(small_table, seam=956.0), "published": pt}
+
+
+@pytest.fixture(scope="module")
+def run(small_table, small_maps, tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("HY51_ROOT", str(tmp_path_factory.mktemp("root")))
-        yield study.compute(SMALL, table=small_table), small_table
+        yield study.compute(SMALL, table=small_table, maps=small_maps), small_table
+
+
+def test_small_run_three_maps_and_the_arbiter(run):
+    res, table = run
+    R = res["results"]
+    assert set(R["ode_arbiter"]) == {"bspline", "symplectic", "published"}
+    for kind in ("bspline", "symplectic", "published"):
+        b = R[kind]
+        assert b["kind"] == kind
+        assert b["fraction_captured"] + b["fraction_left_table"] + b["fraction_max_orbits"] == 1.0
+        assert b["fraction_captured_by_5e7"] == b["fraction_captured"]   # runs shorter than 5e7
+        a = R["ode_arbiter"][kind]
+        n_cap = round(b["fraction_captured"] * b["n_trials"])
+        assert a["n"] == min(3, n_cap)
+        assert a["ode_stays"] + a["leaves_forward"] == a["n"]
+        assert 0 <= a["regular"] <= a["n"] and a["orbits"] == 200
+        lo, hi = a["regular_ci"]
+        assert lo <= a["regular"] / max(a["n"], 1) <= hi
+    assert R["bspline"]["fraction_captured"] == R["fraction_captured"]
+    # the symplectic map is area-preserving above its seam (956 n; the 5 % of the test
+    # points below it see the plain table)
+    assert R["symplectic"]["area_error_rms"] < 0.3 * R["bspline"]["area_error_rms"]
+    # two independent ODE tests agree: a regular map state confirmed by direct
+    # integration is regular under GALI(2) and stays in its band
+    d = res["arbiter"]["bspline"]["per_capture"]
+    cap = np.nonzero(res["walks"]["reason"] == "captured")[0]
+    for j, i in enumerate(cap[:d["trial"].size]):
+        if res["kinds"][i] == "regular" and res["confirm"]["confirmed"][j]:
+            assert not d["gali_reached"][j] and d["leave_forward"][j] == -1
+    assert isinstance(R["verdict"], str) and "bspline map" in R["verdict"]
 
 
 def test_small_run_science(run):

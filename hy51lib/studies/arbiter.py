@@ -1,0 +1,254 @@
+"""Direct integration as the arbiter of a fast map's captures (§2).
+
+In the exact dynamics the aphelion map preserves area, so the chaotic sea and the
+interior of an island are disjoint invariant sets: a walk that starts in the sea stays
+in it for ever, and a genuine capture is a *sticky episode* — the captured state is
+chaotic under the equation of motion, and it leaves the band again, forward in time
+and, by the time-reversal symmetry, backward.  A captured state that the equation of
+motion finds *regular* (on an invariant curve inside an island) cannot have been reached
+from the chaotic sea by any exact trajectory: the map made that capture.
+
+For each capture examined, from the map's state at the capture declaration (the walk's
+final aphelion state):
+
+* GALI(2) under the ODE (``gali.gali2``, Taylor tangent kernel) for ``gali_orbits``
+  orbits: *regular* if it stays above ``threshold``, with the orbits to the threshold and
+  the decay law (``decay_law``: exponential for chaos, ∝ k⁻¹ for a regular orbit of an
+  area-preserving map);
+* the ODE forward for ``ode_orbits`` orbits and backward as many (time reversal:
+  (θ, ω) at an aphelion → (−θ, ω), since the equation is invariant under
+  (t, θ, ω) → (−t, −θ, ω) with f → −f): the first orbit at which the aphelion spin
+  leaves the capture band (the map's last ``keep`` spins widened by the detector's
+  ``band_n``), −1 if it never does;
+* controls: the ODE forward from the map's state at the capture *onset* (the orbit the
+  quiet run began), and the map itself from the declared state with ω moved by 1e-10 n
+  for ``map_orbits`` orbits (does the map keep it in the band?).
+
+Counts are reported with Clopper–Pearson 95 % intervals of the fractions.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .. import HY51, fastmap, gali, planar
+from .._validate import check_int, check_real
+from ..core.dop853 import INTEGRATOR_VERSION
+from ..run import ensemble, store
+
+__all__ = ["VERSION", "leave_orbit", "decay_law", "reverse", "judge_task", "select",
+           "onset_states", "map_control", "arbiter", "clopper_pearson"]
+
+#: Bumped whenever a change alters the arbiter's verdicts (part of its cache key).
+VERSION = 1
+
+#: What the verdicts read of each examined capture (with its index: its cache key).
+_INPUTS = ("theta", "omega", "theta0", "omega0", "capture_orbit", "last_omega")
+
+
+def leave_orbit(omega, lo, hi):
+    """First index at which ``omega`` (units of n) lies outside [lo, hi]; −1 if none."""
+    out = np.nonzero((np.asarray(omega) < lo) | (np.asarray(omega) > hi))[0]
+    return int(out[0]) if out.size else -1
+
+
+def decay_law(series, threshold=1e-10, first=10):
+    """Which law GALI(2) decays by: ``"exponential"`` (chaos) or ``"power"`` (regular).
+
+    Least-squares fits of log GALI(2) at orbits k ≥ ``first`` (while above
+    ``threshold``) to a − λ k and to a − β log k; the law is the one with the smaller
+    residual.
+
+    Returns
+    -------
+    dict
+        ``law``, ``rate`` (λ, per orbit), ``exponent`` (β), and the RMS residual of each
+        fit (``rms_exp``, ``rms_pow``, in ln units).  ``law`` is ``"undetermined"`` with
+        fewer than 5 points.
+    """
+    g = np.asarray(series, dtype=float)
+    k = np.arange(g.size, dtype=float)
+    m = (k >= first) & (g > threshold)
+    if m.sum() < 5:
+        return {"law": "undetermined", "rate": math.nan, "exponent": math.nan,
+                "rms_exp": math.nan, "rms_pow": math.nan}
+    y = np.log(g[m])
+    out = {}
+    for name, x in (("exp", k[m]), ("pow", np.log(k[m]))):
+        A = np.vstack([np.ones_like(x), x]).T
+        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+        out[name] = (-coef[1], float(np.sqrt(np.mean((A @ coef - y) ** 2))))
+    law = "exponential" if out["exp"][1] < out["pow"][1] else "power"
+    return {"law": law, "rate": float(out["exp"][0]), "exponent": float(out["pow"][0]),
+            "rms_exp": out["exp"][1], "rms_pow": out["pow"][1]}
+
+
+def reverse(theta, omega, n_orbits, body=HY51):
+    """The aphelion states of the orbit through (θ, ω) *backward* in time, n orbits.
+
+    By the symmetry (t, θ, ω) → (−t, −θ, ω), the state k orbits back is the state k
+    orbits forward from (−θ, ω) with θ negated.  Returns (θ, ω), shape (n + 1,)."""
+    th, om = planar.aphelion_section(-float(theta), float(omega), n_orbits, body)
+    return -th, om
+
+
+def judge_task(task):
+    """GALI(2), forward and backward runs from one state (module level: any executor).
+
+    ``task`` = (θ rad, ω n, band lo, band hi (n), ode_orbits, gali_orbits, threshold,
+    body, keep_series).  Returns a dict of the verdicts (see the module notes); with
+    ``keep_series`` also ``omega_forward`` (the ODE's aphelion spins, every orbit).
+    """
+    theta, omega, lo, hi, n_ode, n_gali, threshold, body, keep_series = task
+    g = gali.gali2(theta, omega, body, max_orbits=n_gali, threshold=threshold, method="taylor")
+    law = decay_law(g.series, threshold)
+    _, om_f = planar.aphelion_section(theta, omega, n_ode, body)
+    _, om_b = reverse(theta, omega, n_ode, body)
+    out = {"gali_count": int(g.count), "gali_reached": bool(g.reached),
+           "gali_value": float(g.value), "law": law["law"], "gali_rate": law["rate"],
+           "gali_exponent": law["exponent"],
+           "leave_forward": leave_orbit(om_f, lo, hi), "leave_backward": leave_orbit(om_b, lo, hi),
+           "ode_omega_min": float(om_f.min()), "ode_omega_max": float(om_f.max())}
+    if keep_series:
+        out["omega_forward"] = om_f
+    return out
+
+
+def select(walks, n):
+    """Indices of the first ``n`` captured trials (in trial order: no choice made)."""
+    return np.nonzero(walks["reason"] == "captured")[0][:n]
+
+
+def onset_states(table, walks, idx):
+    """The map's aphelion state at the capture onset of each walk in ``idx`` (θ, ω
+    arrays; the walker's own kernel, ``fastmap.iterate``)."""
+    th, om = np.empty(idx.size), np.empty(idx.size)
+    for j, i in enumerate(idx):
+        k = int(walks["capture_orbit"][i])
+        t, w, _ = fastmap.iterate(table, float(walks["theta0"][i]), float(walks["omega0"][i]),
+                                  k, stride=max(k, 1), start=k)
+        th[j], om[j] = t[-1], w[-1]
+    return th, om
+
+
+def map_control(table, theta, omega, lo, hi, n_orbits, delta=1e-10):
+    """Does the map keep the declared states, ω moved by ``delta`` n, inside their bands
+    for ``n_orbits`` orbits?  Returns a bool array."""
+    det = fastmap.CaptureDetector(quiet_orbits=10 ** 15)
+    res = fastmap.walk_many(table, theta, np.asarray(omega) + delta, n_orbits, det, keep=4)
+    return np.array([r.omega_min >= a and r.omega_max <= b and r.reason == "max_orbits"
+                     for r, a, b in zip(res, lo, hi)])
+
+
+def clopper_pearson(k, n, level=0.95):
+    """Exact two-sided interval of a binomial fraction k/n (``[0, 1]`` when n = 0)."""
+    from scipy.stats import beta
+    if n == 0:
+        return [0.0, 1.0]
+    a = (1.0 - level) / 2.0
+    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1.0 - a, k + 1, n - k))
+    return [lo, hi]
+
+
+def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits=2000,
+            threshold=1e-10, map_orbits=1_000_000, band_n=2.0, n_examples=3, cache=None,
+            n_workers=None):
+    """The ODE's verdict on the first ``n_captures`` captures of an ensemble on ``table``.
+
+    Parameters
+    ----------
+    table : fast map (``fastmap.KINDS``)
+    walks : dict of ndarray
+        A packed ensemble (``captures.pack``): ``reason``, ``theta``, ``omega``,
+        ``theta0``, ``omega0``, ``capture_orbit``, ``last_omega``.
+    body : Body
+    n_captures : int
+        Captures examined (>= 1; all of them where the ensemble has fewer).
+    ode_orbits, gali_orbits : int
+        Orbits of the forward / backward runs and of GALI(2) (>= 1).
+    threshold : float
+        GALI(2) below it: chaotic (in (0, 1)).
+    map_orbits : int
+        Orbits of the map control (>= 1).
+    band_n : float
+        The detector's half-width (n): the band is the map's last spins ± this.
+    n_examples : int
+        Captures whose forward ODE spins are returned for the figure.
+    cache : path, optional
+        Memoise there (``run.store.memo``).
+
+    Returns
+    -------
+    dict
+        Counts ``n``, ``regular``, ``leaves_forward``, ``leaves_backward``, ``ode_stays``
+        (stays in the band forward for all ``orbits``), ``control_stays`` (the same from
+        the onset state), ``map_control_stays``; ``orbits``, ``gali_orbits``; fractions'
+        intervals ``*_ci``; per capture (arrays in trial order) ``trial``,
+        ``gali_count``, ``law``, ``leave_forward``, ``leave_backward``,
+        ``control_leave``; ``examples`` (trial, map's last spins, ODE spins); ``seconds``.
+    """
+    n_captures = check_int("n_captures", n_captures, 1)
+    ode_orbits = check_int("ode_orbits", ode_orbits, 1)
+    gali_orbits = check_int("gali_orbits", gali_orbits, 1)
+    map_orbits = check_int("map_orbits", map_orbits, 1)
+    threshold = check_real("threshold", threshold, 0.0, 1.0, lo_open=True, hi_open=True)
+    band_n = check_real("band_n", band_n, 0.0, math.inf, lo_open=True)
+    fastmap.check_map(table)
+    idx = select(walks, n_captures)
+    # the verdicts depend on the examined captures only (not on the rest of the ensemble)
+    key = dict(kind="arbiter", version=VERSION, map=table.key(), body=body,
+               captures=store.stable_hash([np.asarray(walks[k])[idx] for k in _INPUTS]),
+               idx=idx, ode_orbits=ode_orbits, gali_orbits=gali_orbits, threshold=threshold,
+               map_orbits=map_orbits, band_n=band_n, n_examples=n_examples,
+               integrator=INTEGRATOR_VERSION, gali_kernel=gali.kernel_version("taylor"))
+
+    def run():
+        t0 = time.perf_counter()
+        lw = walks["last_omega"][idx]
+        lo = np.nanmin(lw, axis=1) - band_n
+        hi = np.nanmax(lw, axis=1) + band_n
+        th, om = walks["theta"][idx].astype(float), walks["omega"][idx].astype(float)
+        tasks = [(float(th[j]), float(om[j]), float(lo[j]), float(hi[j]), ode_orbits,
+                  gali_orbits, threshold, body, j < n_examples) for j in range(idx.size)]
+        res = ensemble.run_tasks(judge_task, tasks, n_workers=n_workers,
+                                 desc=f"ODE verdicts on {idx.size} {table.kind} captures")
+        th_on, om_on = onset_states(table, walks, idx)
+        ctl = ensemble.run_tasks(
+            judge_task, [(float(th_on[j]), float(om_on[j]), float(lo[j]), float(hi[j]),
+                          ode_orbits, 1, threshold, body, False) for j in range(idx.size)],
+            n_workers=n_workers, desc="ODE from the capture onsets")
+        mc = map_control(table, th, om, lo, hi, map_orbits) if idx.size else np.zeros(0, bool)
+        out = {"trial": walks["trial"][idx] if "trial" in walks else idx,
+               "gali_count": np.array([r["gali_count"] for r in res], dtype=np.int64),
+               "gali_reached": np.array([r["gali_reached"] for r in res], dtype=bool),
+               "law": np.array([r["law"] for r in res]),
+               "gali_rate": np.array([r["gali_rate"] for r in res]),
+               "leave_forward": np.array([r["leave_forward"] for r in res], dtype=np.int64),
+               "leave_backward": np.array([r["leave_backward"] for r in res], dtype=np.int64),
+               "control_leave": np.array([r["leave_forward"] for r in ctl], dtype=np.int64),
+               "map_control": mc, "band_lo": lo, "band_hi": hi,
+               "example_trial": idx[:n_examples],
+               "example_map_omega": lw[:n_examples],
+               "example_ode_omega": np.array([r["omega_forward"] for r in res[:n_examples]])
+               if idx.size else np.zeros((0, ode_orbits + 1)),
+               "seconds": time.perf_counter() - t0}
+        return out
+
+    d = run() if cache is None else store.memo(cache, f"arbiter-{table.kind}", key, run)
+    n = int(idx.size)
+    counts = {"n": n, "regular": int(np.sum(~d["gali_reached"])),
+              "leaves_forward": int(np.sum(d["leave_forward"] >= 0)),
+              "leaves_backward": int(np.sum(d["leave_backward"] >= 0)),
+              "ode_stays": int(np.sum(d["leave_forward"] < 0)),
+              "control_stays": int(np.sum(d["control_leave"] < 0)),
+              "map_control_stays": int(np.sum(d["map_control"]))}
+    out = dict(counts)
+    for k, v in counts.items():
+        if k != "n":
+            out[k + "_ci"] = clopper_pearson(v, n)
+    out.update({"orbits": ode_orbits, "gali_orbits": gali_orbits, "threshold": threshold,
+                "map_orbits": map_orbits, "per_capture": d})
+    return out

@@ -1,0 +1,58 @@
+"""hy51lib.studies.arbiter: the time-reversal symmetry it relies on, the decay law of
+GALI(2), the exact binomial intervals, and the verdicts on known regular and chaotic
+states of 2006 HY51."""
+import math
+
+import numpy as np
+import pytest
+
+from hy51lib import HY51, planar
+from hy51lib.studies import arbiter
+
+
+@pytest.mark.parametrize("th0, w0, n, tol", [(0.1, 964.0, 30, 1e-8),   # in the island
+                                              (0.7, 40.3, 2, 1e-5)])    # chaotic sea
+def test_reverse_is_the_orbit_backward(th0, w0, n, tol):
+    """Forward n orbits, then backward n orbits from there: back through the same
+    aphelion states (to the integrator's error, amplified by chaos in the sea)."""
+    th, om = planar.aphelion_section(th0, w0, n, HY51)
+    tb, ob = arbiter.reverse(th[-1], om[-1], n, HY51)
+    np.testing.assert_allclose(ob[::-1], om, rtol=0, atol=tol)
+    np.testing.assert_allclose(tb[::-1], th, rtol=0, atol=tol)
+
+
+def test_decay_law_on_synthetic_series():
+    k = np.arange(2001.0)
+    e = arbiter.decay_law(np.exp(-0.02 * k))
+    assert e["law"] == "exponential" and e["rate"] == pytest.approx(0.02, rel=1e-6)
+    p = arbiter.decay_law(np.concatenate(([1.0], 3.0 / k[1:])))
+    assert p["law"] == "power" and p["exponent"] == pytest.approx(1.0, rel=1e-6)
+    assert arbiter.decay_law(np.ones(8))["law"] == "undetermined"
+
+
+def test_clopper_pearson_exact_values():
+    # k = 0 of n: the upper end solves (1 - p)^n = 0.025
+    assert arbiter.clopper_pearson(0, 10) == [0.0, pytest.approx(1 - 0.025 ** 0.1)]
+    lo, hi = arbiter.clopper_pearson(5, 10)
+    assert lo == pytest.approx(0.187086, abs=1e-6) and hi == pytest.approx(0.812914, abs=1e-6)
+    assert arbiter.clopper_pearson(0, 0) == [0.0, 1.0]
+
+
+def test_leave_orbit_and_select():
+    assert arbiter.leave_orbit([1.0, 2.0, 5.0, 1.0], 0.0, 3.0) == 2
+    assert arbiter.leave_orbit([1.0, 2.0], 0.0, 3.0) == -1
+    w = {"reason": np.array(["max_orbits", "captured", "captured", "left_table", "captured"])}
+    assert list(arbiter.select(w, 2)) == [1, 2]
+
+
+def test_verdicts_on_known_states():
+    """The centre of the 964:1 island (Fig. 3) is regular and stays in its band both
+    ways; a state of the chaotic sea at 300 n is chaotic and leaves."""
+    reg = arbiter.judge_task((0.0, 964.0, 962.0, 966.0, 300, 300, 1e-10, HY51, True))
+    assert not reg["gali_reached"] and reg["law"] == "power"
+    assert reg["leave_forward"] == reg["leave_backward"] == -1
+    assert reg["omega_forward"].size == 301
+    cha = arbiter.judge_task((0.3, 300.0, 298.0, 302.0, 300, 300, 1e-10, HY51, False))
+    assert cha["gali_reached"] and cha["gali_count"] < 300
+    assert cha["leave_forward"] >= 0 and cha["leave_backward"] >= 0
+    assert "omega_forward" not in cha

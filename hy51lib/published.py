@@ -166,8 +166,8 @@ class PublishedGrid:
 PUBLISHED = PublishedGrid()
 
 #: The grid of each mode: the published one for the paper; for CI a coarse grid of the
-#: same construction over the spins the CI walks reach (1 n by π/30, 4e4 orbits).
-GRIDS = {"paper": PUBLISHED, "ci": PublishedGrid(-30.0, 1300.0, 1331, 31, 1e-10)}
+#: same construction over the spins the CI walks reach (2 n by π/15, 1.1e4 orbits).
+GRIDS = {"paper": PUBLISHED, "ci": PublishedGrid(-30.0, 1300.0, 666, 16, 1e-10)}
 
 
 # ----------------------------------------------------------------------------- build

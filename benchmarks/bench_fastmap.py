@@ -15,8 +15,9 @@ the throughput of all cores together (one thread per core, wall time).  Best of
 
 Two more rows, ratios in the same run: the ensemble walker (8 lanes) against a plain
 serial walk of the same table (one walk, no lanes, no prefetch: ``tuplemap.replay``),
-whose ratio shows how much of the memory latency the lanes hide (goal <= 0.35); and
-the walker on each kind of map from the same states (``kinds_ns``: the area-preserving
+whose ratio shows how much of the memory latency the lanes hide (goal <= 0.35); the
+walker on the table's coefficients on 2 MiB pages (as built) against the same
+coefficients on ordinary 4 KiB pages (``huge_pages``); and the walker on each kind of map from the same states (``kinds_ns``: the area-preserving
 map at <= 2.4x the B-spline one).
 
 Peers, run in the same process and printed as ratios: the same map written the
@@ -82,6 +83,26 @@ def serial_walk_ns(table, th0, w0, n_orbits, repeat):
             replay(table.packed, phi_of(t, w), w, n_orbits, *ring)
         best = min(best, time.thread_time() - c0)
     return 1e9 * best / (len(th0) * n_orbits)
+
+
+def huge_pages_ns(table, th0, w0, n_orbits, det, lanes, repeat):
+    """ns per orbit (thread CPU, best of ``repeat``, alternated) of the ensemble walker
+    on the table as built (coefficients on 2 MiB pages, ``hy51lib._memory``) and on the
+    same coefficients in ordinary memory (4 KiB pages); the walks are identical."""
+    import copy
+    plain = copy.copy(table)
+    plain.packed = np.array(table.packed)            # an ordinary heap copy
+    best = {"huge_pages": math.inf, "ordinary_pages": math.inf}
+    ends = {}
+    for _ in range(repeat):
+        for name, m in (("huge_pages", table), ("ordinary_pages", plain)):
+            c0 = time.thread_time()
+            r = fastmap.walk_many(m, th0, w0, n_orbits, det, keep=4, lanes=lanes)
+            best[name] = min(best[name], time.thread_time() - c0)
+            ends[name] = [(x.omega, x.theta, x.n_orbits) for x in r]
+    if ends["huge_pages"] != ends["ordinary_pages"]:
+        raise RuntimeError("walks differ between the two memories")
+    return {k: 1e9 * v / (len(th0) * n_orbits) for k, v in best.items()}
 
 
 def kinds_ns(table, th0, w0, n_orbits, det, lanes, repeat):
@@ -161,6 +182,11 @@ def main(argv=None):
         "cpu_ns_per_orbit"] / serial
     print(f"plain serial walk (one lane, no prefetch): {serial:6.1f} ns/orbit -> 8 lanes / "
           f"serial = {out['ratio_lanes8_to_serial']:.2f}  (goal <= 0.35)")
+    hp = huge_pages_ns(table, th0, w0, n_orb, det, 8, args.repeat)
+    out["huge_pages_ns_per_orbit"] = hp
+    out["ratio_huge_to_ordinary_pages"] = hp["huge_pages"] / hp["ordinary_pages"]
+    print(f"8 lanes, coefficients on huge pages {hp['huge_pages']:.1f} ns/orbit, on ordinary "
+          f"pages {hp['ordinary_pages']:.1f} -> ratio {out['ratio_huge_to_ordinary_pages']:.2f}")
     kinds = kinds_ns(table, th0, w0, max(n_orb // 5, 1000), det, 8, args.repeat)
     out["kinds_ns_per_orbit"] = kinds
     out["ratio_to_bspline"] = {k: v / kinds["bspline"] for k, v in kinds.items()}

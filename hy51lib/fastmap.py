@@ -40,7 +40,8 @@ thread, process or Dask worker, whatever the number of lanes.
   over the walk and the last K states.  Both run the very same jitted loop, so a
   walk replayed by ``iterate`` is bit-for-bit the same trajectory.
 * ``capture_update`` is the capture detector (below); ``CaptureDetector`` holds its
-  parameters.
+  parameters.  ``quiet_runs`` runs the detector along a walk that never stops: the
+  lengths of its quiet runs, and where each of several thresholds would declare.
 * ``run_ensemble`` runs N independent walks from random initial conditions with
   per-trial seeds (``hy51lib.run.ensemble``), in threads or on any Executor.
 
@@ -70,10 +71,11 @@ from ._validate import check_finite, check_n_orbits
 from .body import HY51
 from .core.tuplemap import (KERNEL_VERSION, REASON_CAPTURED, REASON_LEFT_TABLE,
                             REASON_MAX_ORBITS, REASONS, capture_update, reduce_theta, theta_of)
+from .core.tuplemap import quiet_runs as _quiet_runs_kernel
 from .tables import KINDS
 
-__all__ = ["CaptureDetector", "WalkResult", "KINDS", "check_map", "capture_update", "iterate",
-           "walk", "walk_many",
+__all__ = ["CaptureDetector", "WalkResult", "QuietRuns", "KINDS", "check_map", "capture_update",
+           "iterate", "walk", "walk_many", "quiet_runs",
            "random_initial", "initial_states", "run_ensemble", "trial_group", "REASONS",
            "KERNEL_VERSION", "REASON_CAPTURED", "REASON_MAX_ORBITS", "REASON_LEFT_TABLE"]
 
@@ -338,6 +340,133 @@ def walk(table, theta0, omega0, max_orbits, detector=CaptureDetector(), keep=200
 
 
 # ----------------------------------------------------------------------------- ensembles
+
+@dataclass
+class QuietRuns:
+    """The capture detector run along a walk that never stops (``quiet_runs``).
+
+    Attributes
+    ----------
+    hist : ndarray of int, shape (n_bins,)
+        Completed quiet runs by length: a run of L states inside the band counts in bin
+        ``floor(per_decade log10 L)`` (the last bin also holds longer runs).
+    per_decade : int
+        Bins per decade of run length.
+    open_run : int
+        Length of the run still going on at the end (censored; 0 if the last state is
+        outside the band).
+    quiets : ndarray of int
+        Detector thresholds, orbits.
+    declared, declared_onset, left : ndarray of int, shape (len(quiets),)
+        Per threshold: the orbit a walk stopped by that detector would end at (its
+        capture declaration) and its capture onset (−1: never declared), and the first
+        orbit after the declaration at which that quiet run ended (−1: the walk never
+        left the band again).
+    n_orbits : int
+        Orbits run.
+    reason : str
+        ``"max_orbits"`` or ``"left_table"`` (then the walk ends at its last state
+        inside the table).
+    phi, omega : float
+        Final state: φ (rad, the walkers' own variable) and ω (units of n).
+    """
+
+    hist: np.ndarray
+    per_decade: int
+    open_run: int
+    quiets: np.ndarray
+    declared: np.ndarray
+    declared_onset: np.ndarray
+    left: np.ndarray
+    n_orbits: int
+    reason: str
+    phi: float
+    omega: float
+
+
+def quiet_runs(table, theta0, omega0, n_orbits, detector=CaptureDetector(),
+               quiets=(20_000, 200_000, 2_000_000), per_decade=10, n_decades=9,
+               chunk=1_000_000):
+    """Walk ``n_orbits`` orbits of the map, never stopping, through the capture detector.
+
+    The stickiness statistics of §5: every quiet run's length (``core.tuplemap.
+    quiet_runs``) and, for each threshold in ``quiets``, where a walk stopped by that
+    detector would have been declared captured and whether the walk left the band
+    again afterwards.
+
+    Parameters
+    ----------
+    table : fast map (``check_map``)
+    theta0, omega0 : float
+        Initial state (rad, units of n inside the table).
+    n_orbits : int
+        Orbits to run (>= 1).
+    detector : CaptureDetector
+        Its band and rate (its ``quiet_orbits`` is not used: ``quiets`` are).
+    quiets : sequence of int
+        Thresholds (>= 1 orbit each).
+    per_decade, n_decades : int
+        Histogram bins per decade (>= 1) and decades of run length (>= 1).
+    chunk : int
+        Orbits per call of the map's reference step (>= 1; memory 24 bytes each).
+
+    Returns
+    -------
+    QuietRuns
+
+    The walk is the map's ``replay_kernel`` chained chunk to chunk on (φ, ω), which is
+    the walkers' arithmetic bit for bit (``tests/test_fastmap.py::
+    test_quiet_runs_follow_the_walker_and_its_detector`` checks the final state and the
+    declaration against ``walk``).  It leaves the table: it stops at its last state
+    inside.  The reference steps do not see the symplectic map's Newton status, so
+    callers compare with the ensemble walker where it matters (the captures study does).
+    """
+    table = check_map(table)
+    theta0 = check_finite("theta0", theta0)
+    omega0 = check_finite("omega0", omega0)
+    _check_inside(table, "omega0", omega0)
+    n_orbits = check_n_orbits(n_orbits, "n_orbits", 1)
+    detector = _check_detector(detector)
+    q = np.array([check_n_orbits(x, "quiets", 1) for x in np.atleast_1d(quiets)],
+                 dtype=np.int64)
+    if q.size == 0:
+        raise ValueError("quiets must hold at least one threshold (orbits >= 1)")
+    per_decade = check_n_orbits(per_decade, "per_decade", 1)
+    n_decades = check_n_orbits(n_decades, "n_decades", 1)
+    chunk = check_n_orbits(chunk, "chunk", 1)
+    # state 0 in the map's own variables (its walker reduces θ0 and forms φ)
+    r_ph, r_w = np.empty(1), np.empty(1)
+    table.record_kernel(theta0, omega0, 1, 0, 1, r_ph, r_w)
+    phi, w = float(r_ph[0]), float(r_w[0])
+    hist = np.zeros(per_decade * n_decades, dtype=np.int64)
+    declared = np.full(q.size, -1, dtype=np.int64)
+    onset_q = np.full(q.size, -1, dtype=np.int64)
+    left = np.full(q.size, -1, dtype=np.int64)
+    centre, onset = w, 0
+    m = min(chunk, n_orbits)
+    ring_ph, ring_w, ring_dth = np.empty(m + 1), np.empty(m + 1), np.empty(m + 1)
+    k, reason = 0, "max_orbits"
+    while k < n_orbits:
+        n = min(m, n_orbits - k)
+        table.replay_kernel(phi, w, n, ring_ph, ring_w, ring_dth)
+        ws = ring_w[1:n + 1]
+        bad = np.nonzero(~((ws >= table.omega_min) & (ws <= table.omega_max)))[0]
+        if bad.size:                      # left the table: stop at the last state inside
+            n = int(bad[0])
+            ws = ws[:n]
+            reason = "left_table"
+        centre, onset = _quiet_runs_kernel(ws, k, centre, onset, detector.band_n,
+                                    detector.rate_n(table.body), per_decade, hist, q,
+                                    declared, onset_q, left)
+        k += n
+        if n:
+            phi, w = float(ring_ph[n]), float(ring_w[n])
+        if reason != "max_orbits":
+            break
+    # the run going on at the end began at `onset` (k + 1 if the last state was outside)
+    return QuietRuns(hist, per_decade, int(k + 1 - onset), q, declared, onset_q, left, k, reason,
+                     phi, w)
+
 
 def random_initial(rng, omega_range=(0.0, 970.0)):
     """Initial aphelion state of a trial: θ0 uniform in [0, π), ω0 uniform in

@@ -85,6 +85,7 @@ from pathlib import Path
 import numpy as np
 
 from . import planar
+from ._memory import on_huge_pages
 from ._validate import check_body, check_finite, check_n_orbits, check_tol
 from .body import HY51
 from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
@@ -359,7 +360,7 @@ class PublishedTable:
                 raise RuntimeError("the two splines of a published table have different knots")
             nky1 = ty.size - 4
             # dω and δφ coefficients interleaved, so that one cache line serves both
-            cc = np.empty(2 * c_dw.size)
+            cc = on_huge_pages(np.empty(2 * c_dw.size))
             cc[0::2] = c_dw
             cc[1::2] = c_dp
             tx = np.ascontiguousarray(tx)

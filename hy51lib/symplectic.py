@@ -89,6 +89,7 @@ import math
 
 import numpy as np
 
+from ._memory import on_huge_pages
 from ._validate import check_finite
 from .core.tuplemap import KERNEL_VERSION as _WALK_KERNEL
 from .core.tuplemap import REASONS as _WALK_REASONS
@@ -171,7 +172,7 @@ class SymplecticMap:
     def __init__(self, table, seam, packed, info):
         self.table = table
         self.seam = float(seam)
-        self.packed = np.ascontiguousarray(packed, dtype=np.float64)
+        self.packed = on_huge_pages(np.asarray(packed, dtype=np.float64))
         self.info = info
         self.omega_min = table.omega_min
         self.omega_max = table.omega_max

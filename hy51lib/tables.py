@@ -82,6 +82,7 @@ from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
 from .run.paths import relative
 from .run.store import load_npz, save_npz, stable_hash
 from .core.spline import HEADER, coefficients, direct_many, eval_many, eval_packed, fill_row
+from ._memory import on_huge_pages
 from .core.tuplemap import (KERNEL_VERSION as _WALK_KERNEL, REASONS, reduce_thetas, replay,
                             run_lanes)
 
@@ -286,7 +287,8 @@ class Table:
                                 0.0 if not np.isfinite(za) else 1.0 / (zb - za)]
             blocks.append(c)
             off += c.size
-        self.packed = np.ascontiguousarray(np.concatenate([header] + blocks))
+        # on huge pages: the walkers look up a new cell of it every orbit (see _memory)
+        self.packed = on_huge_pages(np.concatenate([header] + blocks))
         # The integer header entries as integers, for kernels that index with them:
         # ipacked[h + 3] = n_w − 2, [h + 4] = n_phi, [h + 5] = offset, [h + 6] = row.
         self.ipacked = np.zeros(header.size, dtype=np.int64)

@@ -97,6 +97,10 @@ arbiter_captures = 48           # ODE arbiter: the first captures of each map ex
 arbiter_ode_orbits = 10_000     # ... orbits of direct integration forward and backward
 arbiter_gali_orbits = 2000      # ... orbits of GALI(2) (Taylor tangent kernel)
 arbiter_map_orbits = 1_000_000  # ... orbits of the map from the state moved by 1e-10 n
+stickiness_trials = 128         # stickiness: the area-preserving map's first walks again ...
+stickiness_orbits = 50_000_000  # ... this long, the detector never stopping them
+stickiness_quiets = [20_000, 200_000, 2_000_000]   # ... detector thresholds compared (orbits)
+stickiness_fit_range = [100.0, 10_000_000.0]       # ... run lengths of the power-law fit (orbits)
 n_workers = 0                   # 0: all cores
 
 # %%
@@ -130,14 +134,12 @@ from hy51lib.run import outputs, paths
 SECTION = "captures"
 res = study.compute(params)
 R = res["results"]
-table = res["table"]
 
 def show(keys):
     print(report.text_table({"": R}, keys, width=24))
 
 
-print(table)
-print(f"detector centre rate = {res['detector_rate_n']:.6f} n per orbit")
+print(res["table"], f"\ndetector centre rate = {res['detector_rate_n']:.6f} n per orbit")
 
 # %% [markdown]
 # ## The answer, first
@@ -160,14 +162,13 @@ print(R["verdict"])
 # %%
 imp = res["impulse"]
 fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [1.4, 1]})
-im = axes[0].pcolormesh(imp["phi"], imp["omega"], imp["dw"], shading="auto", cmap="RdBu_r",
-                        norm=matplotlib.colors.SymLogNorm(linthresh=1e-2, vmin=-100, vmax=100))
+norm = matplotlib.colors.SymLogNorm(linthresh=1e-2, vmin=-100, vmax=100)
+im = axes[0].pcolormesh(imp["phi"], imp["omega"], imp["dw"], shading="auto", cmap="RdBu_r", norm=norm)
 fig.colorbar(im, ax=axes[0], label=r"$d\omega$ (n)")
 axes[0].set(xlabel=r"$\varphi$ (rad)", ylabel=r"$\omega_{\rm ap}$ (n)")
 for w0, d in imp["profiles"].items():
     m = np.nanmax(np.abs(d)) if np.isfinite(d).any() else np.nan
-    axes[1].plot(imp["phi"], d / max(m, 1e-12),
-                 label=rf"$\omega_{{\rm ap}}$ = {w0:g} n (max $|d\omega|$ = {m:.3g} n)")
+    axes[1].plot(imp["phi"], d / max(m, 1e-12), label=rf"$\omega_{{\rm ap}}$ = {w0:g} n (max $|d\omega|$ = {m:.3g} n)")
 axes[1].set(xlabel=r"$\varphi$ (rad)", ylabel=r"$d\omega$ / max $|d\omega|$ (dimensionless)")
 axes[1].legend(fontsize=7)
 fig.tight_layout()
@@ -183,10 +184,8 @@ plt.show()
 fid, fs = res["fidelity"], res["fidelity_stats"]
 print(", ".join(f"{k} {v:.3g}" for k, v in fs.items()))
 fig, ax = plt.subplots(figsize=(7, 3.4))
-ax.semilogy(fid["omega"], np.abs(fid["dw_table"] - fid["dw_direct"]) + 1e-16, ".", ms=3,
-            label="random off-grid point")
-ax.hlines(1e-4, 800.0, fid["omega"].max(), color="0.5", ls="--", lw=0.8,
-          label="requirement above 800 n (1e-4 n)")
+ax.semilogy(fid["omega"], np.abs(fid["dw_table"] - fid["dw_direct"]) + 1e-16, ".", ms=3, label="random off-grid point")
+ax.hlines(1e-4, 800.0, fid["omega"].max(), color="0.5", ls="--", lw=0.8, label="requirement above 800 n (1e-4 n)")
 ax.set(xlabel=r"$\omega_{\rm ap}$ (n)", ylabel=r"|table − direct| of $d\omega$ (n)",
        title=f"RMS {fs['rms_n']:.2g} n overall ({fs['relative_rms']:.1e} of RMS dω), "
              f"{fs['rms_high_n']:.2g} n above 800 n")
@@ -200,9 +199,8 @@ plt.show()
 
 # %%
 print(collections.Counter(str(r) for r in res["walks"]["reason"]))
-print(f"{R['orbits_simulated']:.3e} orbits in {R['ensemble_seconds']:.1f} s: "
-      f"{R['ns_per_orbit_core']:.1f} ns per orbit per core (CPU time), "
-      f"{R['ns_per_orbit_core_wall']:.1f} (wall × workers)")
+print(f"{R['orbits_simulated']:.3e} orbits in {R['ensemble_seconds']:.1f} s: {R['ns_per_orbit_core']:.1f} ns per orbit per core "
+      f"(CPU time), {R['ns_per_orbit_core_wall']:.1f} (wall × workers)")
 
 # %% [markdown]
 # ## 3. Census of the end states
@@ -222,9 +220,8 @@ print(f"{R['orbits_simulated']:.3e} orbits in {R['ensemble_seconds']:.1f} s: "
 
 # %%
 print(collections.Counter(str(k) for k in res["kinds"]))
-print("confirmed by direct integration:", int(np.sum(res["confirm"]["confirmed"])), "of",
-      res["confirm"]["confirmed"].size, "| escaped within", continue_orbits,
-      "more map orbits:", int(np.sum(res["escape"]["escaped"])))
+print("confirmed by direct integration:", int(np.sum(res["confirm"]["confirmed"])), "of", res["confirm"]["confirmed"].size,
+      "| escaped within", continue_orbits, "more map orbits:", int(np.sum(res["escape"]["escaped"])))
 labels = collections.Counter((r["label"], r["commensurability"]) for r in res["census"] if r)
 for (lab, com), cnt in sorted(labels.items(), key=lambda kv: -kv[1])[:12]:
     print(f"{cnt:4d}  {lab:22s} {com}")
@@ -236,8 +233,8 @@ for (lab, com), cnt in sorted(labels.items(), key=lambda kv: -kv[1])[:12]:
 # range): how low does the aphelion spin go, and how much time is spent below 2 n?
 
 # %%
-print("direct integration from 12-14 n: min ω", np.round(res["low_end"]["omega_min"], 3),
-      "| fraction of orbits below 2 n", np.round(res["low_end"]["frac_below_2"], 4))
+print("direct integration from 12-14 n: min ω", np.round(res["low_end"]["omega_min"], 3), "| fraction of orbits below 2 n",
+      np.round(res["low_end"]["frac_below_2"], 4))
 
 # %% [markdown]
 # ## 4. Statistics
@@ -247,18 +244,16 @@ print("direct integration from 12-14 n: min ω", np.round(res["low_end"]["omega_
 # (`study.statistics`, the same function for any ensemble).
 
 # %%
-show(["fraction_captured", "capture_orbits_q25", "capture_orbits_q25_ci", "capture_orbits_q50",
-      "capture_orbits_q90", "regular_fraction", "regular_capture_orbits_median",
-      "regular_capture_orbits_median_ci", "regular_capture_orbits_q90", "low_end_fraction",
-      "lowest_regular_state_n", "lowest_regular_commensurability", "omega_min_n",
-      "omega_max_n", "ode_confirmed_fraction", "escaped_after_capture_fraction"])
+show(["fraction_captured", "capture_orbits_q25", "capture_orbits_q25_ci", "capture_orbits_q50", "capture_orbits_q90",
+      "regular_fraction", "regular_capture_orbits_median", "regular_capture_orbits_median_ci", "regular_capture_orbits_q90",
+      "low_end_fraction", "lowest_regular_state_n", "lowest_regular_commensurability", "omega_min_n", "omega_max_n",
+      "ode_confirmed_fraction", "escaped_after_capture_fraction"])
 
 # %% [markdown]
 # ### Survival: the fraction of trials not yet captured
 
 # %%
-onset, reg_on = res["onset"], res["regular_onset"]
-grid = np.logspace(4, math.log10(max_orbits), 300)
+onset, reg_on, grid = res["onset"], res["regular_onset"], np.logspace(4, math.log10(max_orbits), 300)
 fig, ax = plt.subplots(figsize=(6.5, 3.8))
 for x, lab in ((onset, f"all trials ({n_trials})"), (reg_on, f"the {reg_on.size} regular resonances")):
     ax.semilogx(grid, [np.mean(x > g) for g in grid] if x.size else np.nan * grid, label=lab)
@@ -279,20 +274,19 @@ plt.show()
 # stored final state bit for bit (`study.example_walk` checks it).
 
 # %%
-ex = res["example"]
-fig, axes = plt.subplots(2, 1, figsize=(7.5, 6))
-axes[0].plot(ex["k"] / 1e6, ex["omega"], ".", ms=0.5, color="tab:blue", alpha=0.6,
-             label=f"aphelion spin (every {max(1, ex['end'] // 60_000)}th orbit)")
-axes[0].set(xlabel=r"orbit number ($10^6$)", title=f"trial {ex['trial']}: captured after "
-            f"{ex['onset']:.3g} orbits ({ex['label']})" if ex["captured"] else f"trial {ex['trial']}")
-axes[1].plot(ex["k_zoom"] - ex["onset"], ex["omega_zoom"], ".", ms=1.5, color="tab:blue",
-             label="aphelion spin (every orbit)")
-axes[1].set(xlabel=f"orbits since the capture onset (orbit {ex['onset']:,})", title="around the capture")
-for ax, x0, loc in zip(axes, (ex["onset"] / 1e6, 0), ("lower right", "upper right")):
-    ax.axvline(x0, color="tab:red", lw=0.8, ls="--", label="capture onset")
-    ax.set_ylabel(r"$\omega_{\rm ap}$ (n)")
-    ax.ticklabel_format(useOffset=False)
-    ax.legend(fontsize=7, loc=loc, markerscale=6)
+EX = {"bspline": res["example"], **{k: d["example"] for k, d in res["maps"].items()}}
+fig, axes = plt.subplots(2, len(EX), figsize=(5 * len(EX), 6.5), squeeze=False)
+for (kind, ex), (a0, a1) in zip(EX.items(), axes.T):
+    a0.plot(ex["k"] / 1e6, ex["omega"], ".", ms=0.5, color="tab:blue", alpha=0.6, label=f"aphelion spin (every {max(1, ex['end'] // 60_000)}th orbit)")
+    a0.set(xlabel=r"orbit number ($10^6$)", title=f"{kind} map, trial {ex['trial']}: captured after {ex['onset']:.3g} orbits\n({ex['label']})"
+           if ex["captured"] else f"{kind} map, trial {ex['trial']}: not captured")
+    a1.plot(ex["k_zoom"] - ex["onset"], ex["omega_zoom"], ".", ms=1.5, color="tab:blue", label="aphelion spin (every orbit)")
+    a1.set(xlabel=f"orbits since the capture onset (orbit {ex['onset']:,})", title="around the capture")
+    for ax, x0, loc in zip((a0, a1), (ex["onset"] / 1e6, 0), ("lower right", "upper right")):
+        ax.axvline(x0, color="tab:red", lw=0.8, ls="--", label="capture onset")
+        ax.set_ylabel(r"$\omega_{\rm ap}$ (n)")
+        ax.ticklabel_format(useOffset=False)
+        ax.legend(fontsize=7, loc=loc, markerscale=6)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "fig1", mode)
 plt.show()
@@ -303,18 +297,19 @@ plt.show()
 # commensurabilities; κ:1 (whole) and κ:2 (half-integer) stacked.
 
 # %%
-reg_states, order = res["regular_states"], res["regular_order"]
-fig, ax = plt.subplots(figsize=(7, 3.8))
-if reg_states.size:
-    bins = np.arange(math.floor(reg_states.min()) - 1.25, math.ceil(reg_states.max()) + 1.5, 0.5)
-    ax.hist([reg_states[order == 1], reg_states[order != 1]], bins=bins, stacked=True,
-            label=[r"$\kappa$:1 (whole multiple of n)", r"$\kappa$:2 (half-integer)"],
-            color=["tab:blue", "tab:orange"])
-    ax.legend(fontsize=8)
-ax.set(xlabel=r"end state $\langle\omega_{\rm ap}\rangle$ (n)", ylabel="trials")
-ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
-ax.ticklabel_format(useOffset=False)
-ax.set_title(f"{reg_states.size} regular resonances of {n_trials} trials", fontsize=9)
+RS = {"bspline": res, **res["maps"]}
+fig, axes = plt.subplots(1, len(RS), figsize=(5 * len(RS), 3.8), squeeze=False)
+for ax, (kind, d) in zip(axes[0], RS.items()):
+    reg_states, order = d["regular_states"], d["regular_order"]
+    if reg_states.size:
+        bins = np.arange(math.floor(reg_states.min()) - 1.25, math.ceil(reg_states.max()) + 1.5, 0.5)
+        ax.hist([reg_states[order == 1], reg_states[order != 1]], bins=bins, stacked=True, color=["tab:blue", "tab:orange"],
+                label=[r"$\kappa$:1 (whole multiple of n)", r"$\kappa$:2 (half-integer)"])
+        ax.legend(fontsize=8)
+    ax.set(xlabel=r"end state $\langle\omega_{\rm ap}\rangle$ (n)", ylabel="trials",
+           title=f"{kind} map: {reg_states.size} regular resonances of {R[kind]['n_trials']} trials")
+    ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+    ax.ticklabel_format(useOffset=False)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "fig2", mode)
 plt.show()
@@ -333,8 +328,8 @@ plt.show()
 # %%
 rows = res["convergence"]
 names = ["table"] + [f"L{q}" for q in range(1, len(rows))]
-cols = ("n_points", "rms_n", "rms_high_n", "area_error_rms_high", "fraction_captured",
-        "named_fraction", "regular_fraction", "low_end_fraction")
+cols = ("n_points", "rms_n", "rms_high_n", "area_error_rms_high", "fraction_captured", "named_fraction", "regular_fraction",
+        "low_end_fraction")
 print(report.text_table(dict(zip(names, rows)), cols))
 
 # %%
@@ -352,16 +347,14 @@ for ax, xs, tag in ((axes[0], npts, "rms_n"), (axes[1], ae, "fraction_captured")
     for i, (x, r, t) in enumerate(zip(xs, rows, names)):     # staggered: points may coincide
         ax.annotate(t, (x, r[tag]), textcoords="offset points", xytext=(4, 4 + 8 * (i % 2)), fontsize=7)
     ax.legend(fontsize=7)
-axes[0].set(xlabel="table nodes (direct integrations of one orbit)",
-            ylabel="error (n; det J − 1 dimensionless)")
+axes[0].set(xlabel="table nodes (direct integrations of one orbit)", ylabel="error (n; det J − 1 dimensionless)")
 # whole decades, labelled at their ends only: a narrow log range would crowd minor labels
 axes[1].set_xlim(10 ** np.floor(np.log10(ae.min())), 10 ** np.ceil(np.log10(ae.max())))
 axes[1].xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
 axes[1].set(xlabel=r"area-preservation error at high spin, RMS of det $J$ − 1 (dimensionless)",
             ylabel=f"fraction of {res['convergence_trials']} trials\nby {convergence_max_orbits:.0e} orbits")
-fig.text(0.01, -0.02, "grids (labels at the points): " + "; ".join(
-    f"{t}: {'full table' if t == 'table' else r['grid']} ({r['n_points']} nodes)"
-    for t, r in zip(names, rows)), fontsize=7, ha="left", va="top", wrap=True)
+fig.text(0.01, -0.02, "grids (labels at the points): " + "; ".join(f"{t}: {'full table' if t == 'table' else r['grid']} "
+         f"({r['n_points']} nodes)" for t, r in zip(names, rows)), fontsize=7, ha="left", va="top", wrap=True)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "convergence", mode)
 plt.show()
@@ -385,8 +378,8 @@ plt.show()
 # %%
 K = list(R["ode_arbiter"])
 print(report.text_table({k: R[k] for k in K}, ("n_trials", "max_orbits", "fraction_captured", "fraction_captured_by_5e7",
-      "capture_orbits_q25", "capture_orbits_q50", "regular_fraction", "low_end_fraction",
-      "area_error_rms", "area_error_rms_bulk", "ns_per_orbit_core")))
+      "capture_orbits_q25", "capture_orbits_q50", "regular_fraction", "low_end_fraction", "area_error_rms", "area_error_rms_bulk",
+      "ns_per_orbit_core")))
 print(report.text_table(R["ode_arbiter"], ("n", "regular", "leaves_forward", "leaves_backward",
       "ode_stays", "control_stays", "map_control_stays", "orbits", "gali_orbits")))
 
@@ -404,6 +397,33 @@ for ax, k in zip(axes[0], K):
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "arbiter", mode)
 plt.show()
+
+# %% [markdown]
+# ## 7. Stickiness of the area-preserving map
+# The map's first `stickiness_trials` walks again, from the same states for
+# `stickiness_orbits` orbits, the detector running along without ever stopping them
+# (`hy51lib.studies.stickiness`): the survival P(τ ≥ t) of the quiet runs (the spin
+# inside the ±2 n band; Kaplan–Meier over log bins, the runs open at the end censored),
+# a power law fitted over `stickiness_fit_range` with a bootstrap interval over walks
+# (area-preserving maps: γ ≈ 1.4–2, Chirikov & Shepelyansky 1984, Cristadoro &
+# Ketzmerick 2008), and per detector threshold the walks it would declare captured and
+# how many of those then leave the band.  The walks are checked against the ensemble's
+# (same declarations, same final states: `ensemble_mismatches` must be 0).
+
+# %%
+S = res["stickiness"]     # None when map_kinds leaves the area-preserving map out
+if S is not None:
+    print(report.text_table({f"quiet {q['quiet']:.0e}": q for q in S["per_quiet"]}, ("fraction_declared", "declared_q50",
+          "fraction_left_again", "stay_q50")), f"\nchecked against the ensemble: {S['ensemble_checked']} walks, {S['ensemble_mismatches']} differ")
+    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    ax.loglog(S["survival_t"], np.where(S["survival"] > 0, S["survival"], np.nan), drawstyle="steps-post", label=f"{S['n_walks']} walks, {S['runs']:,} quiet runs")
+    ax.loglog(S["fit_span"], 10 ** S["fit_intercept"] * np.array(S["fit_span"]) ** -S["exponent"], "k--", lw=0.8, label=rf"least-squares $t^{{-\gamma}}$: $\gamma$ = "
+              f"{S['exponent']:.2f} (95 % interval {S['exponent_ci'][0]:.2f}–{S['exponent_ci'][1]:.2f})")
+    ax.set(xlabel="length t of a quiet run (orbits)", ylabel=r"P($\tau \geq t$) (fraction of runs)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    outputs.savefig(fig, SECTION, "stickiness", mode)
+    plt.show()
 
 # %% [markdown]
 # ## Reading the results
@@ -431,6 +451,4 @@ plt.show()
 # %%
 out = outputs.save_results(SECTION, mode, R, res["parameters"])
 print("wrote", paths.relative(out))
-show(["n_trials", "max_orbits", "fraction_captured", "regular_fraction", "example_trial", "example_capture_orbits",
-      "convergence_fraction_captured_range", "convergence_capture_vs_area_error_spearman",
-      "table_rms_error_n", "wall_seconds", "compute_seconds_total"])
+show(["fraction_captured", "regular_fraction", "stickiness_exponent", "wall_seconds", "compute_seconds_total"])

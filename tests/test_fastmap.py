@@ -280,3 +280,49 @@ def test_area_preservation_of_the_tabulated_map(table964):
     w, ph = rng.uniform(959, 969, 200), rng.uniform(0, math.pi, 200)
     d = tables.map_jacobian_det(table964, w, ph) - 1
     assert np.sqrt(np.mean(d ** 2)) < 1e-3
+
+
+# --------------------------------------------------------------------------- quiet runs
+
+def test_quiet_runs_follow_the_walker_and_its_detector(table):
+    """Chained chunks of the reference step end where the walker ends, bit for bit, and a
+    drift of 1e-4 n per orbit makes a first run of 2e4 orbits (±2 n band, a centre that
+    stays while the spin is inside): thresholds below that declare at the walker's orbit
+    and onset, and the walk then leaves; the threshold above never declares."""
+    det = CaptureDetector(quiet_orbits=2000)
+    for th0, w0 in ((0.3, 150.0), (2.0, 180.0)):
+        r = fastmap.walk(table, th0, w0, 50_000, det, keep=4)
+        q = fastmap.quiet_runs(table, th0, w0, 50_000, det, quiets=(2000,), chunk=777)
+        assert r.reason == "max_orbits" and q.reason == "max_orbits"
+        assert (q.omega, q.n_orbits) == (r.omega, 50_000) and q.declared[0] == -1
+        assert q.hist.sum() > 1000                      # a chaotic walk: many short runs
+    drift = synthetic(GridSpec((Band(0.0, 200.0, 1.0, 8),)),
+                      lambda W, P: (1e-4 + 0 * W, 0 * W))
+    q = fastmap.quiet_runs(drift, 0.0, 10.0, 100_000, det, quiets=(500, 5000, 50_000),
+                           per_decade=10, chunk=3001)
+    for quiet, dec, on in zip((500, 5000), q.declared, q.declared_onset):
+        r = fastmap.walk(drift, 0.0, 10.0, 100_000, CaptureDetector(quiet_orbits=quiet))
+        assert r.reason == "captured" and (dec, on) == (r.n_orbits, r.capture_orbit)
+    assert q.declared[2] == -1 and q.left[2] == -1
+    # the first run: states 0 … 19999 inside (ω = 10 + k·1e-4 leaves 10 ± 2 at k = 20001)
+    first = 20_001
+    assert q.left[0] == q.left[1] == first
+    assert q.hist[int(10 * math.log10(first - 1))] == 1
+    # then the centre (0.0242 n per orbit while the spin is out) steps past the spin,
+    # which re-enters and stays for 0.0242 / 1e-4 ≈ 242 orbits: runs of 10^2.38
+    assert q.hist[23] == q.hist.sum() - 1 > 300
+    assert 0 < q.open_run < 250 and q.n_orbits == 100_000
+
+
+def test_quiet_runs_stop_at_the_table_edge_and_validate(table):
+    drift = synthetic(GridSpec((Band(0.0, 20.0, 1.0, 8),)), lambda W, P: (0.01 + 0 * W, 0 * W))
+    q = fastmap.quiet_runs(drift, 0.0, 19.0, 10_000, CaptureDetector(), chunk=64)
+    r = fastmap.walk(drift, 0.0, 19.0, 10_000)        # ends at the first state outside
+    assert r.reason == "left_table" and r.n_orbits in (100, 101)
+    assert q.reason == "left_table" and q.n_orbits == r.n_orbits - 1 and q.omega <= 20.0
+    for kw, name in ((dict(quiets=()), "quiets"), (dict(quiets=(0,)), "quiets"),
+                     (dict(per_decade=0), "per_decade"), (dict(chunk=0), "chunk")):
+        with pytest.raises(ValueError, match=name):
+            fastmap.quiet_runs(table, 0.1, 50.0, 10, **kw)
+    with pytest.raises(ValueError, match="omega0"):
+        fastmap.quiet_runs(table, 0.1, 500.0, 10)

@@ -36,7 +36,8 @@ REQUIRED = {
                  "capture_orbits_q50", "capture_orbits_q90", "regular_fraction",
                  "lowest_regular_state_n", "omega_min_n", "omega_max_n",
                  "ode_confirmed_fraction", "table_rms_error_n", "wall_seconds", "bspline",
-                 "symplectic", "published", "ode_arbiter", "verdict"],
+                 "symplectic", "published", "ode_arbiter", "verdict", "stickiness_exponent",
+                 "stickiness_exponent_ci", "stickiness"],
     "explore": ["label", "kind", "commensurability", "omega_spread_n"],
 }
 
@@ -108,6 +109,12 @@ def _captures(doc):
     assert doc["bspline"]["fraction_captured"] == doc["fraction_captured"]
     assert doc["symplectic"]["area_error_rms"] < 1e-6 < doc["bspline"]["area_error_rms"]
     assert doc["verdict"].endswith(".")
+    # the stickiness walks are the ensemble's own, bit for bit, and a longer quiet
+    # threshold never declares more captures
+    st = doc["stickiness"]
+    assert st["ensemble_checked"] >= 1 and st["ensemble_mismatches"] == 0
+    fr = [q["fraction_declared"] for q in st["per_quiet"]]
+    assert fr == sorted(fr, reverse=True) and st["runs"] > 0
 
 
 def _explore(doc):

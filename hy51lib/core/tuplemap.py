@@ -84,6 +84,62 @@ def capture_update(centre, onset, k, w, band, rate, quiet):
     return c_new, on_new, (not out) & ((k - onset) >= quiet)
 
 
+@njit(cache=True, nogil=True)
+def quiet_runs(ws, k0, centre, onset, band, rate, per_decade, hist, quiets, declared,
+               declared_onset, left):
+    """The capture detector over a stretch of a walk, never stopping: the lengths of its
+    quiet runs, and when each of several thresholds would have declared a capture.
+
+    Parameters
+    ----------
+    ws : (m,) float
+        Aphelion spins of states ``k0 + 1 … k0 + m`` of the walk, units of n.
+    k0 : int
+        Index of the state before ``ws[0]``.
+    centre, onset : float, int
+        The detector's state after state ``k0`` (a new walk: ω0 and 0).
+    band, rate : float
+        Half-width of the band (n) and the centre's step per orbit (n).
+    per_decade : int
+        Histogram bins per decade of run length: a run of L >= 1 states inside the band
+        counts in bin ``min(floor(per_decade log10 L), hist.size − 1)``.
+    hist : (n_bins,) int64, updated
+        Runs that ended in this stretch (the state after the run is outside the band).
+    quiets : (q,) int
+        Detector thresholds (orbits).
+    declared, declared_onset, left : (q,) int64, updated
+        For threshold ``quiets[i]``: the orbit of the first capture declaration
+        (−1 before) and its run's onset — the orbit and onset a walk stopped by that
+        detector reports (``capture_update`` semantics) — and the first orbit after
+        the declaration at which that run ended (the walk left the band; −1 before).
+
+    Returns
+    -------
+    centre, onset : the detector's state after the last state.
+    """
+    nb = hist.size
+    for q in range(ws.size):
+        k = k0 + 1 + q
+        w = ws[q]
+        d = w - centre
+        out = (d > band) | (d < -band)
+        if out:
+            run = k - onset
+            if run >= 1:
+                b = int(math.floor(per_decade * math.log10(run)))
+                hist[min(b, nb - 1)] += 1
+            for i in range(quiets.size):
+                if declared[i] >= 0 and left[i] < 0 and declared_onset[i] == onset:
+                    left[i] = k
+        else:
+            for i in range(quiets.size):
+                if declared[i] < 0 and k - onset >= quiets[i]:
+                    declared[i] = k
+                    declared_onset[i] = onset
+        centre, onset, _ = capture_update(centre, onset, k, w, band, rate, 0)
+    return centre, onset
+
+
 @njit(cache=True, nogil=True, inline="always")
 def phi_of(th, w):
     """φ = (θ + π w) mod π, in [0, π)."""

@@ -18,7 +18,10 @@ The experiment of ``notebooks/captures.py``:
    coarser table);
 5. the convergence study (``convergence_study``): coarser subsampled tables against
    their value error, area-preservation error and capture statistics;
-6. the data of the figures: the impulse surface, the example walk of Fig. 1.
+6. the data of the figures: the impulse surface, the example walk of Fig. 1;
+7. the same protocol on the other fast maps (``other_maps``), the ODE's verdict on their
+   captures (``ode_arbiter``, ``studies.arbiter``) and the stickiness of the
+   area-preserving map's quiet runs (``sticky``, ``studies.stickiness``).
 
 Every heavy intermediate is memoised under ``run.paths.cache_folder(mode, "captures")``
 by a hash of everything that changes it (``run.store.memo``); the ensemble walks are
@@ -42,7 +45,7 @@ __all__ = ["DEFAULTS", "KINDS", "validate", "compute", "load_table", "fidelity",
            "kinds_of", "confirm_task", "confirm_by_ode", "permanence", "low_end", "quantile",
            "bootstrap_ci", "onsets", "statistics", "truncated_summary", "convergence_study",
            "convergence_statistics", "example_walk", "OTHER_MAPS", "map_block", "other_maps",
-           "ode_arbiter", "verdict"]
+           "ode_arbiter", "sticky", "verdict"]
 
 #: The paper's parameters (the ``parameters`` cell of ``notebooks/captures.py``).
 DEFAULTS = dict(
@@ -83,6 +86,10 @@ DEFAULTS = dict(
     arbiter_ode_orbits=10_000,      # ... orbits forward and backward from each
     arbiter_gali_orbits=2000,       # ... orbits of GALI(2) from each
     arbiter_map_orbits=1_000_000,   # ... orbits of the map control (state moved by 1e-10 n)
+    stickiness_trials=128,          # stickiness (area-preserving map): its first walks again,
+    stickiness_orbits=50_000_000,   # ... this long, the detector never stopping them
+    stickiness_quiets=[20_000, 200_000, 2_000_000],  # ... thresholds compared (orbits)
+    stickiness_fit_range=[100.0, 10_000_000.0],      # ... run lengths of the power law (orbits)
     n_workers=0,                    # 0: all cores
 )
 
@@ -174,7 +181,8 @@ def validate(params) -> dict:
                      ("symplectic_trials", 1), ("symplectic_max_orbits", 1),
                      ("published_trials", 1), ("published_max_orbits", 1),
                      ("arbiter_captures", 1), ("arbiter_ode_orbits", 1),
-                     ("arbiter_gali_orbits", 1), ("arbiter_map_orbits", 1)):
+                     ("arbiter_gali_orbits", 1), ("arbiter_map_orbits", 1),
+                     ("stickiness_trials", 1), ("stickiness_orbits", 1)):
         q[name] = check_int(name, p[name], lo)
     q["master_seed"] = check_seed(p["master_seed"], "master_seed")
     q["sigma"] = check_real("sigma", p["sigma"], 0.0, 1.0, lo_open=True)
@@ -196,6 +204,13 @@ def validate(params) -> dict:
         raise ValueError(f"map_kinds must be a list of distinct names from {OTHER_MAPS}, "
                          f"got {mk!r}")
     q["map_kinds"] = list(mk)
+    sq = p["stickiness_quiets"]
+    if not isinstance(sq, (list, tuple)) or not sq:
+        raise ValueError(f"stickiness_quiets must be a non-empty list of orbit counts >= 1, "
+                         f"got {sq!r}")
+    q["stickiness_quiets"] = [check_int("stickiness_quiets", x, 1) for x in sq]
+    q["stickiness_fit_range"] = _check_range("stickiness_fit_range", p["stickiness_fit_range"],
+                                             1.0)
     return {k: q[k] for k in DEFAULTS}
 
 
@@ -829,7 +844,9 @@ def other_maps(table, body, p, cache, n_workers, maps=None):
     Returns
     -------
     dict
-        ``{kind: {"map", "walks", "rows", "block"}}``.
+        ``{kind: {"map", "walks", "rows", "block", "example", "regular_states",
+        "regular_order"}}``: ``example`` is that map's walk for Fig. 1
+        (``example_walk``), the regular states (n) and their q those of Fig. 2.
     """
     from .. import symplectic
     out = {}
@@ -843,8 +860,12 @@ def other_maps(table, body, p, cache, n_workers, maps=None):
         n, orbits = p[f"{kind}_trials"], p[f"{kind}_max_orbits"]
         w = run_walks(m, n, orbits, p, cache, n_workers, name=f"captures-{kind}")
         rows = census(w, p["classify_theta_concentration"], p["low_end_max_n"])
+        reg = [r for r in rows if r and r["kind"] == "regular"]
         out[kind] = {"map": m, "walks": w, "rows": rows,
-                     "block": map_block(m, w, rows, p, n, orbits)}
+                     "block": map_block(m, w, rows, p, n, orbits),
+                     "example": example_walk(m, w, rows, onsets(w, rows)[1]),
+                     "regular_states": np.array([r["omega_mean"] for r in reg]),
+                     "regular_order": np.array([r["order"] for r in reg])}
     return out
 
 
@@ -861,12 +882,31 @@ def ode_arbiter(maps, body, p, cache, n_workers):
     return out
 
 
-def verdict(blocks, arbiter_counts):
+def sticky(others, p, cache, n_workers):
+    """``studies.stickiness.stickiness`` on the area-preserving map's ensemble (None when
+    ``map_kinds`` leaves that map out), checked against it where the detector and orbits
+    coincide."""
+    from . import stickiness
+    if "symplectic" not in others:
+        return None
+    d = others["symplectic"]
+    return stickiness.stickiness(
+        d["map"], d["walks"], n_walks=p["stickiness_trials"], n_orbits=p["stickiness_orbits"],
+        detector=detector_of(p), quiets=p["stickiness_quiets"],
+        fit_range=p["stickiness_fit_range"], n_bootstrap=p["bootstrap"],
+        ensemble_quiet=p["quiet_orbits"], ensemble_orbits=p["symplectic_max_orbits"],
+        cache=cache, n_workers=n_workers)
+
+
+def verdict(blocks, arbiter_counts, stick=None, quiet=None):
     """The one-sentence answer, written from the numbers (no number is typed in).
 
     The claim made depends on the evidence: a map whose captures the ODE finds mostly
     regular (on invariant curves no trajectory from the chaotic sea can reach) made
-    them; captures the ODE finds chaotic and leaving the band are sticky episodes."""
+    them; captures the ODE finds chaotic and leaving the band are sticky episodes.
+    ``stick`` (``sticky``'s result) adds the survival exponent of the area-preserving
+    map's quiet runs and whether the walks its detector (threshold ``quiet``) declares
+    captured leave again."""
     parts = []
     for kind, a in arbiter_counts.items():
         n = a["n"]
@@ -882,6 +922,16 @@ def verdict(blocks, arbiter_counts):
                      f"({100 * b.get('fraction_captured', 0):.0f} % of its walks captured) "
                      f"are regular under the ODE and {a['leaves_forward']} leave their band "
                      f"within {a['orbits']} orbits: {what}")
+    if stick is not None and math.isfinite(stick["exponent"]):
+        pq = next((x for x in stick["per_quiet"] if x["quiet"] == quiet), None)
+        text = (f"on the area-preserving map quiet runs survive as t^-{stick['exponent']:.2f} "
+                f"(95 % interval {stick['exponent_ci'][0]:.2f}-{stick['exponent_ci'][1]:.2f}, "
+                f"{stick['fit_range'][0]:.0e}-{stick['fit_range'][1]:.0e} orbits)")
+        if pq is not None and pq["fraction_left_again"] is not None:
+            k = round(pq["fraction_declared"] * stick["n_walks"])
+            text += (f", and of its {k} walks declared captured within {stick['orbits']:.0e} "
+                     f"orbits {100 * pq['fraction_left_again']:.0f} % leave the band again")
+        parts.append(text)
     return "; ".join(parts) + "."
 
 
@@ -923,7 +973,9 @@ def compute(params, *, table=None, maps=None) -> dict:
         orbit per trial, inf if none), ``regular_onset``, ``regular_states`` (n) and
         ``regular_order`` (q of each regular state), ``low_end`` (the direct
         integrations of the slow end), ``confirm``, ``escape``, ``example``
-        (``example_walk``), ``convergence`` (rows), ``convergence_trials``.
+        (``example_walk``), ``convergence`` (rows), ``convergence_trials``, ``maps``
+        (``other_maps``), ``arbiter`` (``ode_arbiter``), ``stickiness`` (``sticky``, or
+        None).
     """
     p = validate(params)
     t_start = time.perf_counter()
@@ -993,7 +1045,14 @@ def compute(params, *, table=None, maps=None) -> dict:
     stats.update(blocks)
     stats["ode_arbiter"] = {k: {q: v for q, v in a.items() if q != "per_capture"}
                             for k, a in arb.items()}
-    stats["verdict"] = verdict(blocks, stats["ode_arbiter"])
+    stick = sticky(others, p, cache, workers)
+    stats["verdict"] = verdict(blocks, stats["ode_arbiter"], stick, p["quiet_orbits"])
+    if stick is not None:
+        stats["stickiness_exponent"] = stick["exponent"]
+        stats["stickiness_exponent_ci"] = stick["exponent_ci"]
+        stats["stickiness"] = {k: stick[k] for k in (
+            "n_walks", "orbits", "runs", "censored_runs", "fit_range", "fit_span", "fit_points",
+            "per_quiet", "ensemble_checked", "ensemble_mismatches")}
 
     stats["wall_seconds"] = time.perf_counter() - t_start      # this call (reads caches)
     # wall time of every computation behind these results, whenever it ran (from the caches)
@@ -1004,6 +1063,8 @@ def compute(params, *, table=None, maps=None) -> dict:
         stats["compute_seconds"][f"ensemble_{k}"] = float(d["walks"]["seconds"])
     for k, a in arb.items():
         stats["compute_seconds"][f"arbiter_{k}"] = float(a["per_capture"]["seconds"])
+    if stick is not None:
+        stats["compute_seconds"]["stickiness"] = stick["seconds"]
     stats["compute_seconds_total"] = float(sum(v for v in stats["compute_seconds"].values() if v))
     recorded = {k: p[k] for k in (
         "n_trials", "max_orbits", "sigma", "master_seed", "continue_orbits",
@@ -1012,7 +1073,8 @@ def compute(params, *, table=None, maps=None) -> dict:
         "confirm_orbits", "low_end_max_n", "fidelity_points", "map_kinds",
         "symplectic_trials", "symplectic_max_orbits", "published_trials",
         "published_max_orbits", "arbiter_captures", "arbiter_ode_orbits",
-        "arbiter_gali_orbits", "arbiter_map_orbits")}
+        "arbiter_gali_orbits", "arbiter_map_orbits", "stickiness_trials", "stickiness_orbits",
+        "stickiness_quiets", "stickiness_fit_range")}
     recorded.update(table_grid=table.spec.key(), integrator=INTEGRATOR_VERSION)
 
     kinds = kinds_of(rows)
@@ -1027,4 +1089,4 @@ def compute(params, *, table=None, maps=None) -> dict:
             "low_end": low, "confirm": conf, "escape": esc, "example": ex,
             "convergence": conv_rows, "convergence_trials": min(p["convergence_trials"],
                                                                 p["n_trials"]),
-            "maps": others, "arbiter": arb}
+            "maps": others, "arbiter": arb, "stickiness": stick}

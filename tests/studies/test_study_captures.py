@@ -33,6 +33,10 @@ from hy51lib.tables import Band, GridSpec, Table, build
     (dict(bootstrap=0), "bootstrap"),
     (dict(n_workers=-1), "n_workers"),
     (dict(n_trails=5), "n_trails"),
+    (dict(stickiness_quiets=[]), "stickiness_quiets"),
+    (dict(stickiness_quiets=[0, 10]), "stickiness_quiets"),
+    (dict(stickiness_fit_range=[0.5, 10.0]), "stickiness_fit_range"),
+    (dict(stickiness_orbits=0), "stickiness_orbits"),
 ])
 def test_validate_rejects(bad, name):
     with pytest.raises(ValueError, match=name):
@@ -113,7 +117,9 @@ SMALL = dict(mode="ci", n_trials=10, max_orbits=300_000, omega0_range=[956.0, 97
              convergence_levels=[[[1], [2]]], bootstrap=100, n_workers=2,
              symplectic_trials=6, symplectic_max_orbits=300_000, published_trials=6,
              published_max_orbits=300_000, arbiter_captures=3, arbiter_ode_orbits=200,
-             arbiter_gali_orbits=100, arbiter_map_orbits=10_000)
+             arbiter_gali_orbits=100, arbiter_map_orbits=10_000, stickiness_trials=3,
+             stickiness_orbits=300_000, stickiness_quiets=[2000, 20_000, 200_000],
+             stickiness_fit_range=[10.0, 1e5])
 
 
 @pytest.fixture(scope="module")
@@ -168,6 +174,23 @@ def test_small_run_three_maps_and_the_arbiter(run):
         if res["kinds"][i] == "regular" and res["confirm"]["confirmed"][j]:
             assert not d["gali_reached"][j] and d["leave_forward"][j] == -1
     assert isinstance(R["verdict"], str) and "bspline map" in R["verdict"]
+
+
+def test_small_run_stickiness(run):
+    """The stickiness walks repeat the area-preserving map's first walks bit for bit (its
+    declarations at the ensemble's threshold are the ensemble's captures)."""
+    res, _ = run
+    R, S = res["results"], res["stickiness"]
+    w = res["maps"]["symplectic"]["walks"]
+    done = np.isin(w["reason"][:3], ["captured", "max_orbits"])    # not left_table
+    assert S["ensemble_checked"] == done.sum() >= 1 and S["ensemble_mismatches"] == 0
+    pq = {q["quiet"]: q for q in S["per_quiet"]}
+    assert pq[20_000]["fraction_declared"] == np.mean(w["reason"][:3] == "captured")
+    assert pq[2000]["fraction_declared"] >= pq[20_000]["fraction_declared"] \
+        >= pq[200_000]["fraction_declared"]
+    assert S["survival"][0] == 1.0 and np.all(np.diff(S["survival"]) <= 0)
+    assert R["stickiness_exponent"] == S["exponent"]
+    assert R["stickiness"]["ensemble_mismatches"] == 0
 
 
 def test_small_run_science(run):

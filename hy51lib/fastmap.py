@@ -415,9 +415,9 @@ def quiet_runs(table, theta0, omega0, n_orbits, detector=CaptureDetector(),
     QuietRuns
 
     The walk is the map's ``replay_kernel`` chained chunk to chunk on (φ, ω), which is
-    the walkers' arithmetic bit for bit (``tests/test_fastmap.py::
-    test_quiet_runs_follow_the_walker_and_its_detector`` checks the final state and the
-    declaration against ``walk``).  It leaves the table: it stops at its last state
+    the walkers' arithmetic bit for bit (``test_quiet_runs_follow_the_walker_and_its_detector``
+    in ``tests/test_fastmap.py`` checks the final state and the declaration against
+    ``walk``).  It leaves the table: it stops at its last state
     inside.  The reference steps do not see the symplectic map's Newton status, so
     callers compare with the ensemble walker where it matters (the captures study does).
     """

@@ -121,9 +121,10 @@ def quiet_runs(ws, k0, centre, onset, band, rate, per_decade, hist, quiets, decl
     for q in range(ws.size):
         k = k0 + 1 + q
         w = ws[q]
-        d = w - centre
-        out = (d > band) | (d < -band)
-        if out:
+        # the detector's own step; the run breaks exactly when it restarts the onset
+        # (onset <= k, so a break is on_new = k + 1 != onset)
+        c_new, on_new, _ = capture_update(centre, onset, k, w, band, rate, 0)
+        if on_new != onset:
             run = k - onset
             if run >= 1:
                 b = int(math.floor(per_decade * math.log10(run)))
@@ -136,7 +137,7 @@ def quiet_runs(ws, k0, centre, onset, band, rate, per_decade, hist, quiets, decl
                 if declared[i] < 0 and k - onset >= quiets[i]:
                     declared[i] = k
                     declared_onset[i] = onset
-        centre, onset, _ = capture_update(centre, onset, k, w, band, rate, 0)
+        centre, onset = c_new, on_new
     return centre, onset
 
 

@@ -45,7 +45,7 @@ __all__ = ["DEFAULTS", "KINDS", "validate", "compute", "load_table", "fidelity",
            "kinds_of", "confirm_task", "confirm_by_ode", "permanence", "low_end", "quantile",
            "bootstrap_ci", "onsets", "statistics", "truncated_summary", "convergence_study",
            "convergence_statistics", "example_walk", "OTHER_MAPS", "map_block", "other_maps",
-           "ode_arbiter", "sticky", "verdict"]
+           "ode_arbiter", "sticky", "verdict", "regular_states"]
 
 #: The paper's parameters (the ``parameters`` cell of ``notebooks/captures.py``).
 DEFAULTS = dict(
@@ -393,6 +393,12 @@ def census(walks, theta_concentration=0.5, low_end_max_n=100.0):
                      "omega_spread": c.omega_spread, "mean_spin": c.mean_spin_n,
                      "label": "low-end stall" if low else c.label})
     return rows
+
+
+def regular_states(rows):
+    """Mean spin (n) and order q of every regular end state of a census (Fig. 2)."""
+    reg = [r for r in rows if r and r["kind"] == "regular"]
+    return np.array([r["omega_mean"] for r in reg]), np.array([r["order"] for r in reg])
 
 
 def kinds_of(rows):
@@ -860,12 +866,11 @@ def other_maps(table, body, p, cache, n_workers, maps=None):
         n, orbits = p[f"{kind}_trials"], p[f"{kind}_max_orbits"]
         w = run_walks(m, n, orbits, p, cache, n_workers, name=f"captures-{kind}")
         rows = census(w, p["classify_theta_concentration"], p["low_end_max_n"])
-        reg = [r for r in rows if r and r["kind"] == "regular"]
+        states, order = regular_states(rows)
         out[kind] = {"map": m, "walks": w, "rows": rows,
                      "block": map_block(m, w, rows, p, n, orbits),
                      "example": example_walk(m, w, rows, onsets(w, rows)[1]),
-                     "regular_states": np.array([r["omega_mean"] for r in reg]),
-                     "regular_order": np.array([r["order"] for r in reg])}
+                     "regular_states": states, "regular_order": order}
     return out
 
 
@@ -926,7 +931,7 @@ def verdict(blocks, arbiter_counts, stick=None, quiet=None):
         pq = next((x for x in stick["per_quiet"] if x["quiet"] == quiet), None)
         text = (f"on the area-preserving map quiet runs survive as t^-{stick['exponent']:.2f} "
                 f"(95 % interval {stick['exponent_ci'][0]:.2f}-{stick['exponent_ci'][1]:.2f}, "
-                f"{stick['fit_range'][0]:.0e}-{stick['fit_range'][1]:.0e} orbits)")
+                f"runs of {stick['fit_span'][0]:.2g}-{stick['fit_span'][1]:.2g} orbits)")
         if pq is not None and pq["fraction_left_again"] is not None:
             k = round(pq["fraction_declared"] * stick["n_walks"])
             text += (f", and of its {k} walks declared captured within {stick['orbits']:.0e} "
@@ -1078,14 +1083,13 @@ def compute(params, *, table=None, maps=None) -> dict:
     recorded.update(table_grid=table.spec.key(), integrator=INTEGRATOR_VERSION)
 
     kinds = kinds_of(rows)
-    reg = [r for r in rows if r and r["kind"] == "regular"]
+    states, order = regular_states(rows)
     return {"results": stats, "parameters": recorded,
             "table": table, "table_seconds": table_seconds, "table_info": info,
             "detector_rate_n": detector_of(p).rate_n(body),
             "fidelity": fid, "fidelity_stats": fid_stats, "impulse": impulse_surface(table),
             "walks": ens, "census": rows, "kinds": kinds, "onset": onset, "regular_onset": reg_on,
-            "regular_states": np.array([r["omega_mean"] for r in reg]),
-            "regular_order": np.array([r["order"] for r in reg]),
+            "regular_states": states, "regular_order": order,
             "low_end": low, "confirm": conf, "escape": esc, "example": ex,
             "convergence": conv_rows, "convergence_trials": min(p["convergence_trials"],
                                                                 p["n_trials"]),

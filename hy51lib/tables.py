@@ -206,6 +206,22 @@ class GridSpec:
                               b.n_phi // c))
         return GridSpec(tuple(bands), self.rtol, self.atol)
 
+    def refine(self, k_omega=2, k_phi=1):
+        """The grid with ``k_omega`` times more ``w`` steps and ``k_phi`` times more
+        phases in each band (ints, or one int per band), the same ends: every node of
+        this grid is a node of the finer one, bit for bit when the factors are powers
+        of two (``build(..., reuse=)`` then integrates only the new rows)."""
+        nb = len(self.bands)
+        ko = (k_omega,) * nb if np.ndim(k_omega) == 0 else tuple(k_omega)
+        kp = (k_phi,) * nb if np.ndim(k_phi) == 0 else tuple(k_phi)
+        if len(ko) != nb or len(kp) != nb:
+            raise ValueError(f"give one factor per band ({nb})")
+        if any(int(k) != k or k < 1 for k in ko + kp):
+            raise ValueError(f"refinement factors must be integers >= 1, got {ko}, {kp}")
+        bands = tuple(Band(b.omega_lo, b.omega_hi, b.step / int(a), b.n_phi * int(c))
+                      for b, a, c in zip(self.bands, ko, kp))
+        return GridSpec(bands, self.rtol, self.atol)
+
 
 #: The grids of the two modes (units of n; chosen by the convergence study of
 #: ``notebooks/captures.py``, see the module notes):
@@ -458,8 +474,35 @@ def row_task(task):
     return dw, dp
 
 
+def _reusable_rows(table, spec, body):
+    """``{(band index, row index of spec): (dω, δφ)}`` of the rows of ``spec`` that
+    ``table`` already holds: the same body, tolerances and integrator, a band with the
+    same phases, and a node whose ``w`` is bit for bit the new row's (so the copied
+    row is exactly what integrating it again would give)."""
+    if not isinstance(table, Table):
+        raise ValueError(f"reuse must be a hy51lib.tables.Table, got {type(table).__name__}")
+    same = (table.body.key() == body.key() and table.spec.rtol == spec.rtol
+            and table.spec.atol == spec.atol
+            and table.info.get("integrator", INTEGRATOR_VERSION) == INTEGRATOR_VERSION)
+    if not same:
+        raise ValueError("reuse: the table's body, tolerances or integrator differ from "
+                         "the grid's, so none of its rows can be reused")
+    out = {}
+    for bi, band in enumerate(spec.bands):
+        w = band.omegas()
+        for (dw, dp), old in zip(table.values, table.spec.bands):
+            if old.n_phi != band.n_phi:
+                continue
+            i = np.rint((w - old.omega_lo) / old.step).astype(np.int64)
+            ok = (i >= 0) & (i < old.n_omega)
+            ok[ok] &= old.omega_lo + old.step * i[ok] == w[ok]
+            for ri in np.nonzero(ok)[0]:
+                out.setdefault((bi, int(ri)), (dw[i[ri]], dp[i[ri]]))
+    return out
+
+
 def build(spec_or_mode="paper", body=HY51, *, n_workers=None, executor=None,
-          checkpoint_dir=None, progress=True):
+          checkpoint_dir=None, progress=True, reuse=None):
     """Tabulate by direct integration (no caching of the result; see ``load_or_build``).
 
     Parameters
@@ -472,6 +515,12 @@ def build(spec_or_mode="paper", body=HY51, *, n_workers=None, executor=None,
         Finished rows are saved there in batches, so an interrupted build resumes.
     progress : bool
         Progress bar.
+    reuse : Table, optional
+        A table of the same body and tolerances whose rows (same ``w`` bit for bit, same
+        phases) are copied instead of integrated again: a grid refined from it
+        (``GridSpec.refine``) integrates only its new rows.  The values, and so the
+        table's key, are those of a build without it (``test_tables.py::
+        test_refined_build_reuses_rows``).
 
     Returns
     -------
@@ -481,27 +530,34 @@ def build(spec_or_mode="paper", body=HY51, *, n_workers=None, executor=None,
     spec, _ = _resolve(spec_or_mode)
     body = check_body(body)
     p = planar.kernel_params(body)
+    known = {} if reuse is None else _reusable_rows(reuse, spec, body)
     tasks, where = [], []
     for bi, band in enumerate(spec.bands):
         for ri, w in enumerate(band.omegas()):
-            tasks.append((float(w), band.n_phi, p, spec.rtol, spec.atol))
-            where.append((bi, ri))
+            if (bi, ri) not in known:
+                tasks.append((float(w), band.n_phi, p, spec.rtol, spec.atol))
+                where.append((bi, ri))
     # ~256 batches whatever the number of workers (the checkpoint folder depends on the
     # batch size), so that an interrupted build loses little and resumes anywhere.
     workers = int(n_workers) if n_workers else default_workers()
     batch = max(1, len(tasks) // 256)
     t0 = time.perf_counter()
+    job = _table_key(spec, body)
+    if known:   # the batches are of the remaining rows: another checkpoint job
+        job = {**job, "reuse": reuse.key()["values"]}
     res = run_tasks(row_task, tasks, executor=executor, n_workers=workers,
                     checkpoint_dir=checkpoint_dir,
-                    job_key=None if checkpoint_dir is None else _table_key(spec, body),
+                    job_key=None if checkpoint_dir is None else job,
                     batch_size=batch, desc=f"table {len(tasks)} rows", progress=progress)
     seconds = time.perf_counter() - t0
     vals = [(np.empty((b.n_omega, b.n_phi)), np.empty((b.n_omega, b.n_phi))) for b in spec.bands]
-    for (bi, ri), (dw, dp) in zip(where, res):
+    for (bi, ri), (dw, dp) in list(zip(where, res)) + list(known.items()):
         vals[bi][0][ri] = dw
         vals[bi][1][ri] = dp
+    n_new = sum(spec.bands[bi].n_phi for bi, _ in where)
     info = {"integrator": INTEGRATOR_VERSION, "build_seconds": seconds, "workers": workers,
-            "n_orbits": spec.n_points, "ms_per_orbit_core": 1e3 * seconds * workers / spec.n_points}
+            "n_orbits": n_new, "n_orbits_reused": spec.n_points - n_new,
+            "ms_per_orbit_core": 1e3 * seconds * workers / max(n_new, 1)}
     return Table(spec, body, vals, build_seconds=seconds, info=info)
 
 
@@ -537,7 +593,8 @@ KINDS = ("bspline", "symplectic", "published")
 
 
 def load_or_build(body=HY51, mode="paper", *, kind="bspline", spec=None, cache_dir=None,
-                  n_workers=None, executor=None, progress=True, verbose=True, seam=800.0):
+                  n_workers=None, executor=None, progress=True, verbose=True, seam=800.0,
+                  reuse=None):
     """The fast map of a mode, from the cache or built (and cached) by direct integration.
 
     Parameters
@@ -562,6 +619,9 @@ def load_or_build(body=HY51, mode="paper", *, kind="bspline", spec=None, cache_d
     seam : float
         ``kind="symplectic"`` only: the spin (units of n) from which on steps are
         area-preserving (``symplectic.SymplecticMap.from_table``).
+    reuse : Table, optional
+        Rows to copy instead of integrating when the table is built (``build``): a
+        refined grid (``GridSpec.refine``) of a cached table costs only its new rows.
 
     Returns
     -------
@@ -584,7 +644,8 @@ def load_or_build(body=HY51, mode="paper", *, kind="bspline", spec=None, cache_d
         from . import symplectic
         seam = check_finite("seam", seam)
         base = load_or_build(body, mode, spec=spec, cache_dir=cache_dir, n_workers=n_workers,
-                             executor=executor, progress=progress, verbose=verbose)
+                             executor=executor, progress=progress, verbose=verbose,
+                             reuse=reuse)
         return symplectic.build(base, seam)
     spec = GRIDS[mode] if spec is None else spec
     if not isinstance(spec, GridSpec):
@@ -608,9 +669,10 @@ def load_or_build(body=HY51, mode="paper", *, kind="bspline", spec=None, cache_d
             path.unlink(missing_ok=True)
     ck = cache_dir / f"partial-{path.stem}"
     if verbose:
-        print(f"[tables] building {spec.n_points} orbits -> {relative(path)}")
+        got = "" if reuse is None else f" ({len(_reusable_rows(reuse, spec, body))} rows reused)"
+        print(f"[tables] building {spec.n_points} orbits{got} -> {relative(path)}")
     t = build(spec, body, n_workers=n_workers, executor=executor, checkpoint_dir=ck,
-              progress=progress)
+              progress=progress, reuse=reuse)
     _write(t, path)
     shutil.rmtree(ck, ignore_errors=True)
     t.path = path

@@ -50,7 +50,11 @@
 #    switching, jumping — and low-spin stalls are counted apart; each end state is
 #    then *confirmed* by a direct integration of 200 orbits from it, and the map is
 #    continued from it for `continue_orbits` more orbits to see whether it escapes;
-# 4. Figs. 1 and 2, the impulse surface and the survival curve.
+# 4. Figs. 1 and 2, the impulse surface and the survival curve;
+# 5. the same protocol on two more maps (area-preserving; the authors' own), the
+#    equation of motion as arbiter of their captures, the stickiness of the
+#    area-preserving map, and a refinement sequence of grids for the B-spline and the
+#    area-preserving maps (§6–8).
 #
 # A caveat the numbers below bear on: the exact aphelion map of this Hamiltonian
 # problem preserves area in (θ, ω), so a chaotic orbit can stick to an island for a
@@ -101,10 +105,14 @@ stickiness_trials = 128         # stickiness: the area-preserving map's first wa
 stickiness_orbits = 50_000_000  # ... this long, the detector never stopping them
 stickiness_quiets = [20_000, 200_000, 2_000_000]   # ... detector thresholds compared (orbits)
 stickiness_fit_range = [100.0, 10_000_000.0]       # ... run lengths of the power-law fit (orbits)
+refinement_grids = ["published", "coarse", "table", "fine"]  # refinement sequence (see §8)
+refinement_trials = 128         # ... trials per grid and map
+refinement_max_orbits = 50_000_000  # ... orbits at which its statistics are read
 n_workers = 0                   # 0: all cores
 
 # %%
 from hy51lib.studies import captures as study
+from hy51lib.studies import refinement as rf
 
 # every parameter of the cell above, checked (type and range) before anything runs
 params = study.validate({name: globals()[name] for name in study.DEFAULTS})
@@ -315,7 +323,7 @@ outputs.savefig(fig, SECTION, "fig2", mode)
 plt.show()
 
 # %% [markdown]
-# ## 5. Convergence: grid size against error and capture statistics
+# ## 5. Coarser grids: grid size against error and capture statistics
 # Coarser tables are made by subsampling the nodes of this one (no new integration):
 # `(k_omega, k_phi)` per band.  Each is checked against the same direct integrations as
 # the fidelity test, for its area-preservation error at high spin (RMS of det J − 1 of
@@ -323,7 +331,8 @@ plt.show()
 # walked with the first `convergence_trials` trials (the same seeds, hence the same
 # initial states) for `convergence_max_orbits` orbits.  The reference row is the main
 # ensemble cut at `convergence_max_orbits` (a capture completed by then is exactly what
-# a shorter run would have found: the trajectories are the same).
+# a shorter run would have found: the trajectories are the same).  §8 plots the grids
+# that matter, with a finer one and both maps.
 
 # %%
 rows = res["convergence"]
@@ -331,33 +340,6 @@ names = ["table"] + [f"L{q}" for q in range(1, len(rows))]
 cols = ("n_points", "rms_n", "rms_high_n", "area_error_rms_high", "fraction_captured", "named_fraction", "regular_fraction",
         "low_end_fraction")
 print(report.text_table(dict(zip(names, rows)), cols))
-
-# %%
-fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-npts = np.array([r["n_points"] for r in rows])
-ae = np.array([r["area_error_rms_high"] for r in rows])
-for key_, mk, lab in (("rms_n", "o", r"RMS error of $d\omega$, 15–1090 n (n)"),
-                      ("rms_high_n", "s", r"RMS error of $d\omega$, > 800 n (n)"),
-                      ("area_error_rms_high", "^", r"RMS of det $J$ − 1, 950–1090 n")):
-    axes[0].loglog(npts, [r[key_] for r in rows], mk, label=lab)
-for key_, mk, lab in (("fraction_captured", "o", "captured"), ("named_fraction", "s", "named resonance"),
-                      ("regular_fraction", "^", "regular"), ("low_end_fraction", "v", "low-end stall")):
-    axes[1].semilogx(ae, [r[key_] for r in rows], mk, label=lab)
-for ax, xs, tag in ((axes[0], npts, "rms_n"), (axes[1], ae, "fraction_captured")):
-    for i, (x, r, t) in enumerate(zip(xs, rows, names)):     # staggered: points may coincide
-        ax.annotate(t, (x, r[tag]), textcoords="offset points", xytext=(4, 4 + 8 * (i % 2)), fontsize=7)
-    ax.legend(fontsize=7)
-axes[0].set(xlabel="table nodes (direct integrations of one orbit)", ylabel="error (n; det J − 1 dimensionless)")
-# whole decades, labelled at their ends only: a narrow log range would crowd minor labels
-axes[1].set_xlim(10 ** np.floor(np.log10(ae.min())), 10 ** np.ceil(np.log10(ae.max())))
-axes[1].xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-axes[1].set(xlabel=r"area-preservation error at high spin, RMS of det $J$ − 1 (dimensionless)",
-            ylabel=f"fraction of {res['convergence_trials']} trials\nby {convergence_max_orbits:.0e} orbits")
-fig.text(0.01, -0.02, "grids (labels at the points): " + "; ".join(f"{t}: {'full table' if t == 'table' else r['grid']} "
-         f"({r['n_points']} nodes)" for t, r in zip(names, rows)), fontsize=7, ha="left", va="top", wrap=True)
-fig.tight_layout()
-outputs.savefig(fig, SECTION, "convergence", mode)
-plt.show()
 
 # %% [markdown]
 # ## 6. Three maps, and the equation of motion as the arbiter
@@ -426,6 +408,44 @@ if S is not None:
     plt.show()
 
 # %% [markdown]
+# ## 8. Convergence to the exact map: the refinement sequence
+# If the captures are physics, a better map keeps them; if the map makes them, they
+# change as the map approaches the exact one.  The same first `refinement_trials`
+# trials, cut at `refinement_max_orbits` orbits, on four grids (`hy51lib.studies.
+# refinement`): the authors' nodes (0.26 n by π/150, their samples, our periodic
+# interpolant), ours with every other ω node, ours, and ours with twice the ω nodes
+# (only the new rows integrated); φ is not refined, since halving its nodes barely moves
+# the area error (§5).  On each grid both maps: the B-spline table and the
+# area-preserving map fitted to that grid's samples (det J = 1 above 800 n, the plain
+# table below, so its bulk area error is the table's).  Bars: 95 % bootstrap intervals
+# over the trials.
+
+# %%
+RF = res["refinement"]
+print(report.text_table({f"{r['kind']}: {r['label']}": r for r in RF}, ("n_points", "rms_high_n", "area_error_rms_high",
+      "area_error_rms_bulk", "fraction_captured", "fraction_captured_by_2p5e8", "capture_orbits_q50", "regular_fraction",
+      "low_end_fraction")))
+print(report.text_table(R["refinement_converged"], ("table", "fine", "change", "change_ci", "converged")))
+MK, COL = {"published": "s", "coarse": "v", "table": "o", "fine": "^"}, {"bspline": "tab:blue", "symplectic": "tab:red"}
+fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+for ax, (x, y) in zip(axes, (("rms_high_n", "fraction_captured"), ("area_error_rms_high", "fraction_captured"),
+                             ("area_error_rms_high", "regular_fraction"))):
+    for r in RF:
+        lo, hi = r[y + "_ci"]
+        ax.errorbar(r[x], r[y], yerr=[[r[y] - lo], [hi - r[y]]], fmt=MK[r["grid"]], color=COL[r["kind"]], capsize=2)
+    ax.set_xscale("log")
+    ax.set(ylabel=f"{y.replace('_', ' ')} of {RF[0]['n_trials']} trials\nby {RF[0]['cut_orbits']:.0e} orbits")
+axes[0].set_xlabel(r"RMS error of $d\omega$ above 800 n (n)")
+for ax in axes[1:]:
+    ax.set_xlabel(r"area error at 950–1090 n, RMS of det $J$ − 1 (dimensionless)")
+handles = [matplotlib.lines.Line2D([], [], marker=m, ls="", color="0.3", label=rf.LABELS[g]) for g, m in MK.items()]
+handles += [matplotlib.lines.Line2D([], [], color=c, label=f"{k} map") for k, c in (("B-spline", "tab:blue"), ("area-preserving", "tab:red"))]
+axes[0].legend(handles=handles, fontsize=7)
+fig.tight_layout()
+outputs.savefig(fig, SECTION, "refinement", mode)
+plt.show()
+
+# %% [markdown]
 # ## Reading the results
 #
 # * **Captures and the detector.**  The published detector keeps its centre fixed while
@@ -441,6 +461,11 @@ if S is not None:
 #   the accuracy of the table's derivatives (the det J − 1 column of §5).  Captured end
 #   states are genuine resonances (the direct integrations from them stay in them), but
 #   how often and how soon walks reach them depends on the table; §5 measures this.
+# * **Which grid makes the captures.**  §8 walks the same trials on the published nodes
+#   and on ours, coarser, as is and finer, with two interpolants each.  A statistic
+#   that moves beyond its paired interval when the grid is refined has not converged;
+#   the verdict at the top says, in numbers, which ones have, and what the published
+#   nodes do under interpolants other than FITPACK's.
 # * **The chaotic range.**  `omega_min_n` / `omega_max_n` are the extremes over all
 #   walks; the slow end is checked by direct integration in §3b (`direct_low_end_*`),
 #   independently of the table.

@@ -37,7 +37,7 @@ REQUIRED = {
                  "lowest_regular_state_n", "omega_min_n", "omega_max_n",
                  "ode_confirmed_fraction", "table_rms_error_n", "wall_seconds", "bspline",
                  "symplectic", "published", "ode_arbiter", "verdict", "stickiness_exponent",
-                 "stickiness_exponent_ci", "stickiness"],
+                 "stickiness_exponent_ci", "stickiness", "refinement", "refinement_converged"],
     "explore": ["label", "kind", "commensurability", "omega_spread_n"],
 }
 

@@ -211,3 +211,38 @@ def test_interrupted_build_resumes(tmp_path, monkeypatch):
     assert np.array_equal(ref.values[0][0], t.values[0][0])
     assert np.array_equal(ref.values[0][1], t.values[0][1])
     assert not any(p.name.startswith("partial-") for p in tmp_path.iterdir())
+
+
+def test_refined_build_reuses_rows(tmp_path, monkeypatch):
+    """A grid refined ×2 in w integrates only its new rows; the copied ones are bit for
+    bit what integrating them again gives, so the table (and its key) is a full build's."""
+    spec = GridSpec((Band(10.0, 16.0, 0.5, 8), Band(11.0, 20.0, 0.5, 8)), rtol=1e-10,
+                    atol=1e-10)
+    fine = spec.refine(2)
+    assert [b.step for b in fine.bands] == [0.25, 0.25]
+    assert [b.n_omega for b in fine.bands] == [25, 37]
+    assert spec.refine([1, 2], [2, 1]).bands[0].n_phi == 16
+    with pytest.raises(ValueError, match="integers >= 1"):
+        spec.refine(0)
+    coarse = tables.build(spec, HY51, n_workers=1, progress=False)
+    real = tables.row_task
+    seen = []
+
+    def counting(task):
+        seen.append(task[0])
+        return real(task)
+
+    monkeypatch.setattr(tables, "row_task", counting)
+    t = tables.load_or_build(HY51, "ci", spec=fine, cache_dir=tmp_path, n_workers=1,
+                             progress=False, verbose=False, reuse=coarse)
+    # the new rows only: odd nodes of both bands (12 + 18), none of the 13 + 19 reused
+    assert len(seen) == 30 and all((w - 10.0) % 0.5 == 0.25 for w in seen)
+    assert t.info["n_orbits_reused"] == coarse.spec.n_points
+    monkeypatch.setattr(tables, "row_task", real)
+    ref = tables.build(fine, HY51, n_workers=1, progress=False)
+    assert t.key() == ref.key()
+    for (a, b), (c, d) in zip(t.values, ref.values):
+        assert np.array_equal(a, c) and np.array_equal(b, d)
+    other = GridSpec(spec.bands, rtol=1e-9, atol=1e-9)
+    with pytest.raises(ValueError, match="tolerances"):
+        tables.build(other.refine(2), HY51, reuse=coarse, progress=False)

@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ._llvm import prefetch
 from .spline import bspline_weights, eval_packed
 from .tuplemap import (REASON_CAPTURED, REASON_LEFT_TABLE, REASON_MAX_ORBITS, capture_update,
                        phi_of)
@@ -271,7 +272,13 @@ def gf_sym_step(tab, gp, seam, tol, maxit, phi, w):
     if w < seam:
         d, p0 = eval_packed(tab, w, phi)
         return d, p0, 0, 0
-    d = gf_seed_dw(tab, w, phi)
+    return gf_sym_solve(gp, tol, maxit, phi, w, gf_seed_dw(tab, w, phi))
+
+
+@njit(nogil=True, inline="always")
+def gf_sym_solve(gp, tol, maxit, phi, w, d):
+    """``gf_sym_step`` above the seam from the seed ``d`` (the table's dω at (w, φ)):
+    (dω, δφ, status, iterations)."""
     p0 = 0.0
     nb = int(gp[0])
     lo = gp[1]
@@ -367,6 +374,60 @@ def gf_sym_step(tab, gp, seam, tol, maxit, phi, w):
             gqqq = (3.0 * (r01 - r02) + r03 - r00) * (sp2 * sp)
             return d, gq + dd * (gqq + 0.5 * dd * gqqq), 0, it + 1
     return d, p0, REASON_NEWTON, maxit
+
+
+@njit(nogil=True, inline="always")
+def gf_prefetch_table(tab, w, phi):
+    """Ask for the 4 coefficient rows of the table cell at (w, φ ∈ [0, π)) (first band
+    of a blend zone; both functions: 8 doubles from the row's first, two cache lines at
+    most)."""
+    h = 1
+    while w >= tab[h + 8]:
+        h += 16
+    i = int((w - tab[h]) * tab[h + 1])
+    nw2 = int(tab[h + 3]) - 2
+    if i > nw2:
+        i = nw2
+    elif i < 0:
+        i = 0
+    j = int(phi * tab[h + 2])
+    nphi = int(tab[h + 4])
+    if j >= nphi:
+        j = nphi - 1
+    row = int(tab[h + 6])
+    k = int(tab[h + 5]) + i * row + 2 * j
+    for _ in range(4):
+        prefetch(tab, k)
+        prefetch(tab, k + 7)
+        k += row
+
+
+@njit(nogil=True, inline="always")
+def gf_prefetch_g(gp, P, phi):
+    """Ask for the 4 coefficient rows of G's cell at (φ, P) (6 doubles per row; nothing
+    outside G's range)."""
+    nb = int(gp[0])
+    if not (P >= gp[1] and P <= gp[1 + (nb - 1) * HEADER_G + 10]):
+        return
+    h = 1
+    while P >= gp[h + 8]:
+        h += HEADER_G
+    i = int((P - gp[h]) * gp[h + 1])
+    nc = int(gp[h + 3])
+    if i > nc - 1:
+        i = nc - 1
+    elif i < 0:
+        i = 0
+    j = int(phi * gp[h + 2])
+    nphi = int(gp[h + 4])
+    if j >= nphi:
+        j = nphi - 1
+    row = int(gp[h + 6])
+    k = int(gp[h + 5]) + i * row + j
+    for _ in range(4):
+        prefetch(gp, k)
+        prefetch(gp, k + 5)
+        k += row
 
 
 @njit(cache=True, nogil=True)
@@ -609,14 +670,28 @@ def gf_run_lanes(tab, gp, seam, wmin, wmax, th0, w0, max_orbits, band, rate, qui
             out_i[tr, 0] = 0
             out_i[tr, 1] = REASON_LEFT_TABLE
             out_i[tr, 2] = -1
+    seed = np.zeros(L)
     while active > 0:
+        # Software pipelining across lanes: first every lane's Newton seed (the table
+        # cell it reads was prefetched when the lane's state became known) and a
+        # prefetch of the cell of G it will solve in; then every lane's step, whose G
+        # rows have arrived meanwhile.  Each lane's arithmetic is gf_sym_step's, in the
+        # same order: the walks are bit for bit those of the one-lane loop.
+        for l in range(L):
+            if ltr[l] >= 0 and lw[l] >= seam:
+                seed[l] = gf_seed_dw(tab, lw[l], lph[l])
+                gf_prefetch_g(gp, lw[l] + seed[l], lph[l])
         for l in range(L):
             tr = ltr[l]
             if tr < 0:
                 continue
             phi = lph[l]
             w = lw[l]
-            d0, p0, st, it = gf_sym_step(tab, gp, seam, NEWTON_TOL, NEWTON_MAXIT, phi, w)
+            if w < seam:
+                d0, p0 = eval_packed(tab, w, phi)
+                st = 0
+            else:
+                d0, p0, st, it = gf_sym_solve(gp, NEWTON_TOL, NEWTON_MAXIT, phi, w, seed[l])
             w1 = w + d0
             ph1 = phi + 2.0 * math.pi * w1 + p0
             ph1 -= math.pi * np.floor(ph1 * _INV_PI)
@@ -653,6 +728,7 @@ def gf_run_lanes(tab, gp, seam, wmin, wmax, th0, w0, max_orbits, band, rate, qui
             else:
                 cap = False
             if inside & (not cap) & (kk < max_orbits) & (st != REASON_NEWTON):
+                gf_prefetch_table(tab, w1, ph1)
                 continue
             if st == REASON_NEWTON:
                 reason = REASON_NEWTON

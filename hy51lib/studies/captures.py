@@ -90,6 +90,9 @@ DEFAULTS = dict(
     stickiness_orbits=50_000_000,   # ... this long, the detector never stopping them
     stickiness_quiets=[20_000, 200_000, 2_000_000],  # ... thresholds compared (orbits)
     stickiness_fit_range=[100.0, 10_000_000.0],      # ... run lengths of the power law (orbits)
+    refinement_grids=["published", "coarse", "table", "fine"],  # refinement sequence
+    refinement_trials=128,          # ... trials per grid and map (B-spline, area-preserving)
+    refinement_max_orbits=50_000_000,   # ... orbits at which its statistics are read
     n_workers=0,                    # 0: all cores
 )
 
@@ -182,7 +185,8 @@ def validate(params) -> dict:
                      ("published_trials", 1), ("published_max_orbits", 1),
                      ("arbiter_captures", 1), ("arbiter_ode_orbits", 1),
                      ("arbiter_gali_orbits", 1), ("arbiter_map_orbits", 1),
-                     ("stickiness_trials", 1), ("stickiness_orbits", 1)):
+                     ("stickiness_trials", 1), ("stickiness_orbits", 1),
+                     ("refinement_trials", 1), ("refinement_max_orbits", 1)):
         q[name] = check_int(name, p[name], lo)
     q["master_seed"] = check_seed(p["master_seed"], "master_seed")
     q["sigma"] = check_real("sigma", p["sigma"], 0.0, 1.0, lo_open=True)
@@ -211,6 +215,13 @@ def validate(params) -> dict:
     q["stickiness_quiets"] = [check_int("stickiness_quiets", x, 1) for x in sq]
     q["stickiness_fit_range"] = _check_range("stickiness_fit_range", p["stickiness_fit_range"],
                                              1.0)
+    from .refinement import GRIDS as _RG
+    rg = p["refinement_grids"]
+    if (not isinstance(rg, (list, tuple)) or len(set(rg)) != len(rg)
+            or not all(g in _RG for g in rg)):
+        raise ValueError(f"refinement_grids must be a list of distinct names from {_RG}, "
+                         f"got {rg!r}")
+    q["refinement_grids"] = list(rg)
     return {k: q[k] for k in DEFAULTS}
 
 
@@ -903,7 +914,22 @@ def sticky(others, p, cache, n_workers):
         cache=cache, n_workers=n_workers)
 
 
-def verdict(blocks, arbiter_counts, stick=None, quiet=None):
+def refine(table, fid, walks, others, p, cache, n_workers):
+    """``studies.refinement.refinement`` on the refinement sequence, reusing the main
+    ensemble and the area-preserving map's (its rows of the grid ``table``)."""
+    from . import refinement
+    reuse = {("table", "bspline"): (walks, p["max_orbits"])}
+    seam = 800.0
+    if "symplectic" in others:
+        reuse[("table", "symplectic")] = (others["symplectic"]["walks"],
+                                          p["symplectic_max_orbits"])
+        seam = others["symplectic"]["map"].seam
+    pub = others["published"]["map"] if "published" in others else None
+    return refinement.refinement(table, fid, p, cache, n_workers, reuse=reuse, published=pub,
+                                 seam=seam)
+
+
+def verdict(blocks, arbiter_counts, stick=None, quiet=None, refined=None, rows=None):
     """The one-sentence answer, written from the numbers (no number is typed in).
 
     The claim made depends on the evidence: a map whose captures the ODE finds mostly
@@ -911,7 +937,9 @@ def verdict(blocks, arbiter_counts, stick=None, quiet=None):
     them; captures the ODE finds chaotic and leaving the band are sticky episodes.
     ``stick`` (``sticky``'s result) adds the survival exponent of the area-preserving
     map's quiet runs and whether the walks its detector (threshold ``quiet``) declares
-    captured leave again."""
+    captured leave again; ``refined`` (``refinement.converged``) and ``rows`` (its
+    rows) how the fraction captured moves from our grid to the grid twice as fine in
+    ω, and what the published nodes do under our interpolants."""
     parts = []
     for kind, a in arbiter_counts.items():
         n = a["n"]
@@ -936,6 +964,27 @@ def verdict(blocks, arbiter_counts, stick=None, quiet=None):
             k = round(pq["fraction_declared"] * stick["n_walks"])
             text += (f", and of its {k} walks declared captured within {stick['orbits']:.0e} "
                      f"orbits {100 * pq['fraction_left_again']:.0f} % leave the band again")
+        parts.append(text)
+    names = {"bspline": "B-spline", "symplectic": "area-preserving"}
+    by = {(r["grid"], r["kind"]): r for r in rows or ()}
+    cut = next(iter(by.values()))["cut_orbits"] if by else 0.0
+    moves = [f"from {100 * d['table']:.0f} % to {100 * d['fine']:.0f} % on the "
+             f"{names.get(k, k)} map (paired 95 % interval of the change "
+             f"{100 * d['change_ci'][0]:+.0f} to {100 * d['change_ci'][1]:+.0f} points: "
+             f"{'converged' if d['converged'] else 'not converged'})"
+             for k, d in (refined or {}).items() if d.get("converged") is not None]
+    if moves:
+        parts.append(f"refining our grid twice in ω changes the fraction captured by "
+                     f"{cut:.0e} orbits " + " and ".join(moves))
+    pub = [(k, by[("published", k)]) for k in names if ("published", k) in by]
+    if pub:
+        text = "on the published nodes our interpolants capture " + " and ".join(
+            f"{100 * r['fraction_captured']:.0f} % ({names[k]}; "
+            f"{100 * r['low_end_fraction']:.0f} % low-end stalls)" for k, r in pub)
+        ours = [by[("table", k)]["fraction_captured"] for k, _ in pub if ("table", k) in by]
+        if ours and min(r["fraction_captured"] for _, r in pub) > 2 * max(ours):
+            text += (f" against at most {100 * max(ours):.0f} % on ours: the published grid, "
+                     "not its FITPACK interpolant, makes most of the published map's captures")
         parts.append(text)
     return "; ".join(parts) + "."
 
@@ -1051,7 +1100,12 @@ def compute(params, *, table=None, maps=None) -> dict:
     stats["ode_arbiter"] = {k: {q: v for q, v in a.items() if q != "per_capture"}
                             for k, a in arb.items()}
     stick = sticky(others, p, cache, workers)
-    stats["verdict"] = verdict(blocks, stats["ode_arbiter"], stick, p["quiet_orbits"])
+    ref_rows, ref_seconds = refine(table, fid, ens, others, p, cache, workers)
+    from .refinement import converged, public
+    stats["refinement"] = public(ref_rows)
+    stats["refinement_converged"] = converged(ref_rows, p["bootstrap"])
+    stats["verdict"] = verdict(blocks, stats["ode_arbiter"], stick, p["quiet_orbits"],
+                               stats["refinement_converged"], stats["refinement"])
     if stick is not None:
         stats["stickiness_exponent"] = stick["exponent"]
         stats["stickiness_exponent_ci"] = stick["exponent_ci"]
@@ -1070,6 +1124,7 @@ def compute(params, *, table=None, maps=None) -> dict:
         stats["compute_seconds"][f"arbiter_{k}"] = float(a["per_capture"]["seconds"])
     if stick is not None:
         stats["compute_seconds"]["stickiness"] = stick["seconds"]
+    stats["compute_seconds"]["refinement"] = ref_seconds
     stats["compute_seconds_total"] = float(sum(v for v in stats["compute_seconds"].values() if v))
     recorded = {k: p[k] for k in (
         "n_trials", "max_orbits", "sigma", "master_seed", "continue_orbits",
@@ -1079,7 +1134,8 @@ def compute(params, *, table=None, maps=None) -> dict:
         "symplectic_trials", "symplectic_max_orbits", "published_trials",
         "published_max_orbits", "arbiter_captures", "arbiter_ode_orbits",
         "arbiter_gali_orbits", "arbiter_map_orbits", "stickiness_trials", "stickiness_orbits",
-        "stickiness_quiets", "stickiness_fit_range")}
+        "stickiness_quiets", "stickiness_fit_range", "refinement_grids", "refinement_trials",
+        "refinement_max_orbits")}
     recorded.update(table_grid=table.spec.key(), integrator=INTEGRATOR_VERSION)
 
     kinds = kinds_of(rows)
@@ -1093,4 +1149,5 @@ def compute(params, *, table=None, maps=None) -> dict:
             "low_end": low, "confirm": conf, "escape": esc, "example": ex,
             "convergence": conv_rows, "convergence_trials": min(p["convergence_trials"],
                                                                 p["n_trials"]),
-            "maps": others, "arbiter": arb, "stickiness": stick}
+            "maps": others, "arbiter": arb, "stickiness": stick,
+            "refinement": stats["refinement"]}

@@ -37,6 +37,9 @@ from hy51lib.tables import Band, GridSpec, Table, build
     (dict(stickiness_quiets=[0, 10]), "stickiness_quiets"),
     (dict(stickiness_fit_range=[0.5, 10.0]), "stickiness_fit_range"),
     (dict(stickiness_orbits=0), "stickiness_orbits"),
+    (dict(refinement_grids=["table", "finer"]), "refinement_grids"),
+    (dict(refinement_grids=["table", "table"]), "refinement_grids"),
+    (dict(refinement_trials=0), "refinement_trials"),
 ])
 def test_validate_rejects(bad, name):
     with pytest.raises(ValueError, match=name):
@@ -119,7 +122,8 @@ SMALL = dict(mode="ci", n_trials=10, max_orbits=300_000, omega0_range=[956.0, 97
              published_max_orbits=300_000, arbiter_captures=3, arbiter_ode_orbits=200,
              arbiter_gali_orbits=100, arbiter_map_orbits=10_000, stickiness_trials=3,
              stickiness_orbits=300_000, stickiness_quiets=[2000, 20_000, 200_000],
-             stickiness_fit_range=[10.0, 1e5])
+             stickiness_fit_range=[10.0, 1e5], refinement_trials=4,
+             refinement_max_orbits=300_000)
 
 
 @pytest.fixture(scope="module")
@@ -260,3 +264,46 @@ def test_compute_rejects_a_foreign_table(tmp_path, monkeypatch):
         study.compute(SMALL, table=t)
     with pytest.raises(ValueError, match="n_trials"):
         study.compute(dict(SMALL, n_trials=0), table=t)
+
+
+def test_small_run_refinement(run):
+    """The refinement sequence: every (grid, map) row; the rows of the table reuse the
+    ensembles (the same statistics as ``truncated_summary`` of them); the dω error falls
+    with the ω step and the area-preserving maps keep det J = 1 above their
+    seam on every grid (measured RMS of det J − 1: 2e-4 on the B-spline maps, 5e-5 to
+    7e-5 on the area-preserving ones, from the 5 % of the points below the seam)."""
+    res, table = run
+    rows = res["results"]["refinement"]
+    assert [(r["grid"], r["kind"]) for r in rows] == [
+        (g, k) for g in ("published", "coarse", "table", "fine") for k in ("bspline", "symplectic")]
+    by = {(r["grid"], r["kind"]): r for r in rows}
+    ref = study.truncated_summary(res["walks"], 4, 300_000, 0.5, 100.0)
+    t = by[("table", "bspline")]
+    assert t["reused"] and not by[("coarse", "bspline")]["reused"]
+    assert t["fraction_captured"] == ref["fraction_captured"]
+    assert t["capture_orbits_q50"] == ref["capture_q50"]
+    assert t["regular_fraction"] == ref["regular_fraction"]
+    assert by[("table", "symplectic")]["fraction_captured"] == study.truncated_summary(
+        res["maps"]["symplectic"]["walks"], 4, 300_000, 0.5, 100.0)["fraction_captured"]
+    for r in rows:
+        lo, hi = r["fraction_captured_ci"]
+        assert lo <= r["fraction_captured"] <= hi
+        assert r["fraction_captured_by_2p5e8"] is None      # the walks ran 3e5 orbits
+    # 12 phases: the φ error dominates at 1-2 n steps, so halving the step to 0.5 n
+    # shows (measured: 4.39e-5, 4.38e-5, 1.83e-5 n)
+    e = [by[(g, "bspline")]["rms_n"] for g in ("coarse", "table", "fine")]
+    assert e[0] >= e[1] > 1.5 * e[2]
+    # the published-style grid is the table's, integrated by the other kernel
+    assert by[("published", "bspline")]["rms_n"] == pytest.approx(e[1], rel=0.01)
+    assert by[("fine", "bspline")]["n_points"] == 41 * 12
+    for g in ("published", "coarse", "table", "fine"):   # 5 % of the points below the seam
+        assert by[(g, "symplectic")]["area_error_rms_high"] < \
+            0.5 * by[(g, "bspline")]["area_error_rms_high"]
+    c = res["results"]["refinement_converged"]
+    assert set(c) == {"bspline", "symplectic"} and c["bspline"]["table"] == t["fraction_captured"]
+    assert c["symplectic"]["fine"] == by[("fine", "symplectic")]["fraction_captured"]
+    assert c["bspline"]["change"] == by[("fine", "bspline")]["fraction_captured"] - \
+        t["fraction_captured"]
+    assert not any(k.startswith("_") for r in rows for k in r)     # no per-trial dumps
+    v = res["results"]["verdict"]
+    assert "refining our grid twice in ω" in v and "on the published nodes" in v

@@ -519,8 +519,8 @@ def build(spec_or_mode="paper", body=HY51, *, n_workers=None, executor=None,
         A table of the same body and tolerances whose rows (same ``w`` bit for bit, same
         phases) are copied instead of integrated again: a grid refined from it
         (``GridSpec.refine``) integrates only its new rows.  The values, and so the
-        table's key, are those of a build without it (``test_tables.py::
-        test_refined_build_reuses_rows``).
+        table's key, are those of a build without it (checked by
+        ``test_refined_build_reuses_rows`` in ``tests/test_tables.py``).
 
     Returns
     -------

@@ -92,6 +92,18 @@ def check_choice(name, value, choices):
     return value
 
 
+def check_names(name, value, choices, *, nonempty=False):
+    """Return ``value`` as a list if it is a list or tuple of distinct members of
+    ``choices`` (non-empty if ``nonempty``), else raise naming ``name``."""
+    ok = (isinstance(value, (list, tuple)) and (value or not nonempty)
+          and len(set(value)) == len(value) and all(v in choices for v in value))
+    if not ok:
+        what = "a non-empty list" if nonempty else "a list"
+        raise ValueError(f"{name} must be {what} of distinct names from {tuple(choices)}, "
+                         f"got {value!r}")
+    return list(value)
+
+
 def check_seed(seed, name="seed"):
     """Return ``seed`` as an int >= 0, else raise."""
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or int(seed) < 0:

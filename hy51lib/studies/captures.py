@@ -36,7 +36,7 @@ from functools import partial
 import numpy as np
 
 from .. import HY51, classify, fastmap, planar, tables
-from .._validate import with_defaults, check_int, check_real, check_seed
+from .._validate import with_defaults, check_int, check_names, check_real, check_seed
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, paths, store
 
@@ -202,12 +202,7 @@ def validate(params) -> dict:
     q["fidelity_range"] = _check_range("fidelity_range", p["fidelity_range"],
                                        grid.omega_min, grid.omega_max)
     q["convergence_levels"] = _check_levels(p["convergence_levels"])
-    mk = p["map_kinds"]
-    if (not isinstance(mk, (list, tuple)) or len(set(mk)) != len(mk)
-            or not all(k in OTHER_MAPS for k in mk)):
-        raise ValueError(f"map_kinds must be a list of distinct names from {OTHER_MAPS}, "
-                         f"got {mk!r}")
-    q["map_kinds"] = list(mk)
+    q["map_kinds"] = check_names("map_kinds", p["map_kinds"], OTHER_MAPS)
     sq = p["stickiness_quiets"]
     if not isinstance(sq, (list, tuple)) or not sq:
         raise ValueError(f"stickiness_quiets must be a non-empty list of orbit counts >= 1, "
@@ -216,12 +211,7 @@ def validate(params) -> dict:
     q["stickiness_fit_range"] = _check_range("stickiness_fit_range", p["stickiness_fit_range"],
                                              1.0)
     from .refinement import GRIDS as _RG
-    rg = p["refinement_grids"]
-    if (not isinstance(rg, (list, tuple)) or len(set(rg)) != len(rg)
-            or not all(g in _RG for g in rg)):
-        raise ValueError(f"refinement_grids must be a list of distinct names from {_RG}, "
-                         f"got {rg!r}")
-    q["refinement_grids"] = list(rg)
+    q["refinement_grids"] = check_names("refinement_grids", p["refinement_grids"], _RG)
     return {k: q[k] for k in DEFAULTS}
 
 

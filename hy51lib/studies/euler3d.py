@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from .. import HY51_3D, euler3d, planar
-from .._validate import (with_defaults, check_choice, check_int, check_n_orbits, check_real, check_tol,
+from .._validate import (with_defaults, check_names, check_int, check_n_orbits, check_real, check_tol,
                          check_vec3)
 from ..bisect import bisect_boundary
 from ..core.dop853 import INTEGRATOR_VERSION
@@ -105,17 +105,12 @@ def validate(params):
     p["rtol"], p["atol"] = check_tol(p["rtol"], p["atol"])
     p["escape_orbits_max"] = check_n_orbits(p["escape_orbits_max"], "escape_orbits_max", minimum=1)
     p["escape_grid_points"] = check_int("escape_grid_points", p["escape_grid_points"], 2, 1000)
-    fams = p["escape_families"]
-    if isinstance(fams, str) or not isinstance(fams, (list, tuple)) or not fams:
-        raise ValueError(f"escape_families must be a non-empty list of {FAMILIES}, got {fams!r}")
-    fams = [check_choice("escape_families", f, FAMILIES) for f in fams]
-    if len(set(fams)) != len(fams):
-        raise ValueError(f"escape_families must not repeat a family, got {fams!r}")
-    p["escape_families"] = fams
+    p["escape_families"] = check_names("escape_families", p["escape_families"], FAMILIES,
+                                       nonempty=True)
     smax = p["escape_scale_max"]
     if not isinstance(smax, dict):
         raise ValueError(f"escape_scale_max must be a dict family -> scale, got {smax!r}")
-    missing = [f for f in fams if f not in smax]
+    missing = [f for f in p["escape_families"] if f not in smax]
     if missing:
         raise ValueError(f"escape_scale_max must give a scale for every family searched; "
                          f"missing {missing}")

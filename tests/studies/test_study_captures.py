@@ -40,6 +40,8 @@ from hy51lib.tables import Band, GridSpec, Table, build
     (dict(refinement_grids=["table", "finer"]), "refinement_grids"),
     (dict(refinement_grids=["table", "table"]), "refinement_grids"),
     (dict(refinement_trials=0), "refinement_trials"),
+    (dict(map_kinds=["bspline"]), "map_kinds"),
+    (dict(map_kinds="symplectic"), "map_kinds"),
 ])
 def test_validate_rejects(bad, name):
     with pytest.raises(ValueError, match=name):

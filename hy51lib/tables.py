@@ -188,14 +188,19 @@ class GridSpec:
     def key(self):
         return {"bands": [b.key() for b in self.bands], "rtol": self.rtol, "atol": self.atol}
 
-    def subsample(self, k_omega=1, k_phi=1):
-        """The grid made of every ``k_omega``-th ``w`` and ``k_phi``-th φ node of each band
-        (an int, or one int per band)."""
+    def _per_band(self, k_omega, k_phi):
+        """(ω factors, φ factors), one per band, from an int or one int per band."""
         nb = len(self.bands)
         ko = (k_omega,) * nb if np.ndim(k_omega) == 0 else tuple(k_omega)
         kp = (k_phi,) * nb if np.ndim(k_phi) == 0 else tuple(k_phi)
         if len(ko) != nb or len(kp) != nb:
             raise ValueError(f"give one factor per band ({nb})")
+        return ko, kp
+
+    def subsample(self, k_omega=1, k_phi=1):
+        """The grid made of every ``k_omega``-th ``w`` and ``k_phi``-th φ node of each band
+        (an int, or one int per band)."""
+        ko, kp = self._per_band(k_omega, k_phi)
         bands = []
         for b, a, c in zip(self.bands, ko, kp):
             a, c = int(a), int(c)
@@ -211,11 +216,7 @@ class GridSpec:
         phases in each band (ints, or one int per band), the same ends: every node of
         this grid is a node of the finer one, bit for bit when the factors are powers
         of two (``build(..., reuse=)`` then integrates only the new rows)."""
-        nb = len(self.bands)
-        ko = (k_omega,) * nb if np.ndim(k_omega) == 0 else tuple(k_omega)
-        kp = (k_phi,) * nb if np.ndim(k_phi) == 0 else tuple(k_phi)
-        if len(ko) != nb or len(kp) != nb:
-            raise ValueError(f"give one factor per band ({nb})")
+        ko, kp = self._per_band(k_omega, k_phi)
         if any(int(k) != k or k < 1 for k in ko + kp):
             raise ValueError(f"refinement factors must be integers >= 1, got {ko}, {kp}")
         bands = tuple(Band(b.omega_lo, b.omega_hi, b.step / int(a), b.n_phi * int(c))
@@ -669,7 +670,7 @@ def load_or_build(body=HY51, mode="paper", *, kind="bspline", spec=None, cache_d
             path.unlink(missing_ok=True)
     ck = cache_dir / f"partial-{path.stem}"
     if verbose:
-        got = "" if reuse is None else f" ({len(_reusable_rows(reuse, spec, body))} rows reused)"
+        got = "" if reuse is None else " (the rows the reused table holds are copied)"
         print(f"[tables] building {spec.n_points} orbits{got} -> {relative(path)}")
     t = build(spec, body, n_workers=n_workers, executor=executor, checkpoint_dir=ck,
               progress=progress, reuse=reuse)

@@ -140,9 +140,11 @@ def summary(walks, n, orbits, ran, p, n_bootstrap, seed=cap.BOOTSTRAP_SEED):
     -------
     dict
         ``fraction_captured`` (by ``orbits``), ``capture_orbits_q25`` / ``_q50``
-        (orbits; None among the uncaptured) and ``regular_fraction`` (census of the end
-        states), each with its ``_ci``; ``fraction_captured_by_<cut>`` and its ``_ci``
-        for every cut of ``CUTS`` (None where the walks did not run that long).
+        (orbits; None among the uncaptured), ``regular_fraction`` and
+        ``low_end_fraction`` (census of the end states), each with its ``_ci``; ``fraction_captured_by_<cut>`` and its ``_ci``
+        for every cut of ``CUTS`` (None where the walks did not run that long);
+        ``_captured``, the per-trial flags at ``orbits`` (for ``converged``; ``public``
+        drops them).
     """
     reason, done = walks["reason"][:n], walks["n_orbits"][:n]
     cuts = [orbits] + [c for c in CUTS if c != orbits and c <= ran]

@@ -2,6 +2,7 @@
 ensembles that run on it."""
 import math
 import os
+import pickle
 import signal
 import subprocess
 import sys
@@ -140,6 +141,33 @@ def test_checkpoint_resume_after_a_failure(tmp_path):
     ensemble.run_tasks(_flaky, tasks, n_workers=2, batch_size=2, checkpoint_dir=tmp_path,
                        job_key={"test": 2}, progress=False)
     assert sorted(STATE["ran"]) == tasks
+
+
+def _nap(x):
+    time.sleep(0.02)
+    return x
+
+
+def test_resumed_run_reports_the_whole_jobs_compute_time(tmp_path):
+    """A resumed job's ``timing`` counts the batches done by the earlier run (their
+    recorded seconds), not only its own wall time; bare-list batch files of earlier
+    versions are still read, and reported as untimed."""
+    tasks = list(range(8))
+    kw = dict(n_workers=1, batch_size=2, checkpoint_dir=tmp_path, job_key={"nap": 1},
+              progress=False)
+    first = {}
+    assert ensemble.run_tasks(_nap, tasks, timing=first, **kw) == tasks
+    assert first["batches"] == 4 and first["resumed"] == 0 and first["untimed"] == 0
+    assert first["task_seconds"] >= 8 * 0.02
+    (job,) = list(tmp_path.iterdir())
+    (job / "batch-000003.pkl").unlink()                 # one batch lost: rerun only it
+    (job / "batch-000002.pkl").write_bytes(pickle.dumps([4, 5]))   # an old-format file
+    again = {}
+    assert ensemble.run_tasks(_nap, tasks, timing=again, **kw) == tasks
+    assert again["resumed"] == 3 and again["untimed"] == 1
+    # this run computed one batch (~0.04 s); the job's timed batches add up to ~0.12 s
+    assert again["wall_seconds"] < again["task_seconds"]
+    assert 6 * 0.02 <= again["task_seconds"] <= first["task_seconds"] + 0.5
 
 
 @pytest.mark.slow

@@ -12,7 +12,8 @@ import numpy as np
 from numba import njit
 
 from ._llvm import prefetch
-from .tuplemap import REASON_CAPTURED, REASON_LEFT_TABLE, REASON_MAX_ORBITS, capture_update
+from .tuplemap import (REASON_CAPTURED, REASON_LEFT_TABLE, REASON_MAX_ORBITS, capture_update,
+                       finish_trial, next_trial)
 
 _INV_PI = 1.0 / math.pi
 
@@ -231,6 +232,27 @@ def fitpack_replay(cc, tx, ty, rx, ry, nky1, ihx, ihy, phi, w, n, ring_ph, ring_
     return m
 
 
+@njit(nogil=True, inline="always")
+def _fp_start(l, tr, ph, w, tx, ty, ihx, ihy, tr_, lph, lw, lc, lmn, lmx, lon, lk, lsk, lx, ly,
+              sa, pa):
+    """Lane ``l`` takes trial ``tr`` from (φ0, ω0) = (``ph``, ``w``), with its knot cells."""
+    tr_[l] = tr
+    lph[l] = ph
+    lw[l] = w
+    lc[l] = w
+    lmn[l] = w
+    lmx[l] = w
+    lon[l] = 0
+    lk[l] = 0
+    lsk[l] = 0
+    lx[l] = locate(tx, w, ihx)
+    ly[l] = locate(ty, ph, ihy)
+    sa[l, 0] = ph
+    sa[l, 1] = w
+    pa[l, 0] = ph
+    pa[l, 1] = w
+
+
 @njit(cache=True, nogil=True)
 def fitpack_run_lanes(cc, tx, ty, rx, ry, nky1, ihx, ihy, wmin, wmax, ph0, w0, max_orbits, band, rate,
                quiet, n_lanes, keep, snap, out_i, out_f):
@@ -270,37 +292,11 @@ def fitpack_run_lanes(cc, tx, ty, rx, ry, nky1, ihx, ihy, wmin, wmax, ph0, w0, m
     nxt = 0
     active = 0
     for l in range(L):
-        while nxt < n:
-            tr = nxt
-            nxt += 1
-            out_f[tr, 0] = w0[tr]
-            out_f[tr, 1] = w0[tr]
-            out_f[tr, 2] = ph0[tr]
-            out_f[tr, 3] = w0[tr]
-            snap[tr, 0] = ph0[tr]
-            snap[tr, 1] = w0[tr]
-            snap[tr, 2] = 0.0
-            if w0[tr] >= wmin and w0[tr] <= wmax:
-                tr_[l] = tr
-                lph[l] = ph0[tr]
-                lw[l] = w0[tr]
-                lc[l] = w0[tr]
-                lmn[l] = w0[tr]
-                lmx[l] = w0[tr]
-                lon[l] = 0
-                lk[l] = 0
-                lsk[l] = 0
-                lx[l] = locate(tx, w0[tr], ihx)
-                ly[l] = locate(ty, ph0[tr], ihy)
-                sa[l, 0] = ph0[tr]
-                sa[l, 1] = w0[tr]
-                pa[l, 0] = ph0[tr]
-                pa[l, 1] = w0[tr]
-                active += 1
-                break
-            out_i[tr, 0] = 0
-            out_i[tr, 1] = REASON_LEFT_TABLE
-            out_i[tr, 2] = -1
+        tr, nxt = next_trial(nxt, ph0, w0, wmin, wmax, out_f, out_i, snap)
+        if tr >= 0:
+            _fp_start(l, tr, ph0[tr], w0[tr], tx, ty, ihx, ihy, tr_, lph, lw, lc, lmn, lmx, lon,
+                      lk, lsk, lx, ly, sa, pa)
+            active += 1
     while active > 0:
         for l in range(L):
             tr = tr_[l]
@@ -342,48 +338,12 @@ def fitpack_run_lanes(cc, tx, ty, rx, ry, nky1, ihx, ihy, wmin, wmax, ph0, w0, m
                 continue
             reason = (REASON_LEFT_TABLE if not inside else
                       (REASON_CAPTURED if cap else REASON_MAX_ORBITS))
-            out_i[tr, 0] = kk
-            out_i[tr, 1] = reason
-            out_i[tr, 2] = on if reason == REASON_CAPTURED else -1
-            out_f[tr, 0] = lmn[l]
-            out_f[tr, 1] = lmx[l]
-            out_f[tr, 2] = ph1
-            out_f[tr, 3] = w1
-            # the snapshot keep … 2 keep orbits back (or the start): its replay covers
-            # the last `keep` orbits
-            snap[tr, 0] = pa[l, 0]
-            snap[tr, 1] = pa[l, 1]
-            snap[tr, 2] = max(lsk[l] - keep, 0)
+            finish_trial(tr, kk, reason, on, lmn[l], lmx[l], ph1, w1, pa[l, 0], pa[l, 1], lsk[l],
+                         keep, out_i, out_f, snap)
             tr_[l] = -1
             active -= 1
-            while nxt < n:
-                tr = nxt
-                nxt += 1
-                out_f[tr, 0] = w0[tr]
-                out_f[tr, 1] = w0[tr]
-                out_f[tr, 2] = ph0[tr]
-                out_f[tr, 3] = w0[tr]
-                snap[tr, 0] = ph0[tr]
-                snap[tr, 1] = w0[tr]
-                snap[tr, 2] = 0.0
-                if w0[tr] >= wmin and w0[tr] <= wmax:
-                    tr_[l] = tr
-                    lph[l] = ph0[tr]
-                    lw[l] = w0[tr]
-                    lc[l] = w0[tr]
-                    lmn[l] = w0[tr]
-                    lmx[l] = w0[tr]
-                    lon[l] = 0
-                    lk[l] = 0
-                    lsk[l] = 0
-                    lx[l] = locate(tx, w0[tr], ihx)
-                    ly[l] = locate(ty, ph0[tr], ihy)
-                    sa[l, 0] = ph0[tr]
-                    sa[l, 1] = w0[tr]
-                    pa[l, 0] = ph0[tr]
-                    pa[l, 1] = w0[tr]
-                    active += 1
-                    break
-                out_i[tr, 0] = 0
-                out_i[tr, 1] = REASON_LEFT_TABLE
-                out_i[tr, 2] = -1
+            tr, nxt = next_trial(nxt, ph0, w0, wmin, wmax, out_f, out_i, snap)
+            if tr >= 0:
+                _fp_start(l, tr, ph0[tr], w0[tr], tx, ty, ihx, ihy, tr_, lph, lw, lc, lmn, lmx, lon,
+                          lk, lsk, lx, ly, sa, pa)
+                active += 1

@@ -646,6 +646,9 @@ def gf_run_lanes(tab, gp, seam, wmin, wmax, th0, w0, max_orbits, band, rate, qui
         next_rec = rec_stride if n_rec > 1 else -1
     nxt = 0
     active = 0
+    # The lane start and store are written out here, not taken from tuplemap.next_trial /
+    # finish_trial as the other walkers do: with those inlined helpers this loop ran at a
+    # median 156 against 114 ns/orbit (8 interleaved runs each, same walks bit for bit).
     for l in range(L):
         while nxt < n:
             tr = nxt

@@ -220,42 +220,85 @@ def replay(tab, phi, w, n, ring_ph, ring_w, ring_dth):
 
 
 @njit(nogil=True, inline="always")
-def _fill_lane(l, nxt, tab, itab, th0, w0, wmin, wmax, out_f, out_i, snap, lf, li, l_sa, l_pa):
-    """Start the next trial (from ``nxt`` on) that begins inside the table in lane ``l``.
+def finish_trial(tr, n_orbits, reason, onset, w_min, w_max, ph, w, snap_ph, snap_w, snap_k,
+                 keep, out_i, out_f, snap):
+    """Store a finished trial: orbits run, reason, capture onset (−1 unless captured),
+    ω range, final (φ, ω), and the replay start — the snapshot before the last, i.e.
+    ``keep`` … 2 ``keep`` orbits back (or the start), whose replay covers the last
+    ``keep`` orbits.  The store of the walkers that share ``next_trial``."""
+    out_i[tr, 0] = n_orbits
+    out_i[tr, 1] = reason
+    out_i[tr, 2] = onset if reason == REASON_CAPTURED else -1
+    out_f[tr, 0] = w_min
+    out_f[tr, 1] = w_max
+    out_f[tr, 2] = ph
+    out_f[tr, 3] = w
+    snap[tr, 0] = snap_ph
+    snap[tr, 1] = snap_w
+    snap[tr, 2] = max(snap_k - keep, 0)
 
-    Trials that start outside the table are finished on the spot (``left_table``).
-    Returns the next unstarted trial index and whether the lane got one.
+
+@njit(nogil=True, inline="always")
+def next_trial(nxt, ph0, w0, wmin, wmax, out_f, out_i, snap):
+    """The next trial, from ``nxt`` on, that starts inside the table's [wmin, wmax].
+
+    The lane-refill rule of the walkers (``run_lanes`` here and
+    ``fitpack.fitpack_run_lanes``; ``genfunc.gf_run_lanes`` writes the same rule out, see
+    the note there on why): each trial passed over gets its initial outputs
+    (ω min = ω max = final ω = ω0, final φ = φ0 = ``ph0[tr]``, replay from orbit 0), and
+    one that starts outside the table is finished on the spot (``left_table`` after 0
+    orbits).  Returns (trial, nxt): the trial (−1 when none is left) and the next
+    unstarted index.
     """
-    n = th0.size
+    n = w0.size
     while nxt < n:
         tr = nxt
         nxt += 1
-        ph_0 = phi_of(th0[tr], w0[tr])
         out_f[tr, 0] = w0[tr]
         out_f[tr, 1] = w0[tr]
-        out_f[tr, 2] = ph_0
+        out_f[tr, 2] = ph0[tr]
         out_f[tr, 3] = w0[tr]
-        snap[tr, 0] = ph_0
+        snap[tr, 0] = ph0[tr]
         snap[tr, 1] = w0[tr]
         snap[tr, 2] = 0.0
         if w0[tr] >= wmin and w0[tr] <= wmax:
-            h = 1
-            while w0[tr] >= tab[h + 8]:
-                h += HEADER
-            t0, s0, k0 = cell(tab, itab, h, w0[tr], ph_0)
-            b = 8 * l
-            lf[b], lf[b + 1], lf[b + 2], lf[b + 3], lf[b + 4] = ph_0, w0[tr], w0[tr], w0[tr], w0[tr]
-            lf[b + 5], lf[b + 6] = t0, s0
-            li[b], li[b + 1], li[b + 2], li[b + 3] = tr, 0, 0, 0
-            li[b + 4], li[b + 5] = h, np.int64(k0)
-            for q in range(2):
-                l_sa[l, q] = snap[tr, q]
-                l_pa[l, q] = snap[tr, q]
-            return nxt, True
+            return tr, nxt
         out_i[tr, 0] = 0
         out_i[tr, 1] = REASON_LEFT_TABLE
         out_i[tr, 2] = -1
-    return nxt, False
+    return -1, nxt
+
+
+@njit(nogil=True, inline="always")
+def phis_of(th0, w0):
+    """``phi_of`` of every trial's start: (n,) φ0 ∈ [0, π)."""
+    ph0 = np.empty(th0.size)
+    for i in range(th0.size):
+        ph0[i] = phi_of(th0[i], w0[i])
+    return ph0
+
+
+@njit(nogil=True, inline="always")
+def _fill_lane(l, nxt, tab, itab, ph0, w0, wmin, wmax, out_f, out_i, snap, lf, li, l_sa, l_pa):
+    """Start the next trial that begins inside the table (``next_trial``) in lane ``l``.
+    Returns the next unstarted trial index and whether the lane got one."""
+    tr, nxt = next_trial(nxt, ph0, w0, wmin, wmax, out_f, out_i, snap)
+    if tr < 0:
+        return nxt, False
+    ph_0 = ph0[tr]
+    h = 1
+    while w0[tr] >= tab[h + 8]:
+        h += HEADER
+    t0, s0, k0 = cell(tab, itab, h, w0[tr], ph_0)
+    b = 8 * l
+    lf[b], lf[b + 1], lf[b + 2], lf[b + 3], lf[b + 4] = ph_0, w0[tr], w0[tr], w0[tr], w0[tr]
+    lf[b + 5], lf[b + 6] = t0, s0
+    li[b], li[b + 1], li[b + 2], li[b + 3] = tr, 0, 0, 0
+    li[b + 4], li[b + 5] = h, np.int64(k0)
+    for q in range(2):
+        l_sa[l, q] = snap[tr, q]
+        l_pa[l, q] = snap[tr, q]
+    return nxt, True
 
 
 @njit(cache=True, nogil=True)
@@ -316,10 +359,11 @@ def run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_l
         rec_w[0] = w0[0]
         m_rec = 1
         next_rec = rec_stride if n_rec > 1 else -1
+    ph0 = phis_of(th0, w0)
     nxt = 0
     active = 0
     for l in range(L):
-        nxt, started = _fill_lane(l, nxt, tab, itab, th0, w0, wmin, wmax, out_f, out_i, snap, lf,
+        nxt, started = _fill_lane(l, nxt, tab, itab, ph0, w0, wmin, wmax, out_f, out_i, snap, lf,
                                   li, l_sa, l_pa)
         if started:
             active += 1
@@ -431,21 +475,11 @@ def run_lanes(tab, itab, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_l
             # ---- this trial is done: store it, start the next one in this lane ----
             reason = (REASON_LEFT_TABLE if not inside else
                       (REASON_CAPTURED if cap else REASON_MAX_ORBITS))
-            out_i[tr, 0] = kk
-            out_i[tr, 1] = reason
-            out_i[tr, 2] = on if reason == REASON_CAPTURED else -1
-            out_f[tr, 0] = lf[lb + _U3]
-            out_f[tr, 1] = lf[lb + _U4]
-            out_f[tr, 2] = ph1
-            out_f[tr, 3] = w1
-            # replay from the snapshot before the last: keep to 2 keep orbits back (or
-            # the start), so the replay covers the last `keep` orbits
-            snap[tr, 0] = l_pa[l, 0]
-            snap[tr, 1] = l_pa[l, 1]
-            snap[tr, 2] = max(li[lb + _U3] - keep, 0)
+            finish_trial(tr, kk, reason, on, lf[lb + _U3], lf[lb + _U4], ph1, w1, l_pa[l, 0],
+                         l_pa[l, 1], li[lb + _U3], keep, out_i, out_f, snap)
             li[lb + _U0] = -1
             active -= 1
-            nxt, started = _fill_lane(l, nxt, tab, itab, th0, w0, wmin, wmax, out_f, out_i, snap, lf,
+            nxt, started = _fill_lane(l, nxt, tab, itab, ph0, w0, wmin, wmax, out_f, out_i, snap, lf,
                                   li, l_sa, l_pa)
             if started:
                 active += 1

@@ -82,12 +82,30 @@ class Progress:
 
 
 def _run_batch(fn, batch):
-    return [fn(t) for t in batch]
+    t0 = time.perf_counter()
+    vals = [fn(t) for t in batch]
+    return vals, time.perf_counter() - t0
+
+
+def _read_batch(path, size):
+    """(values, seconds) of a checkpointed batch; None if unreadable or of another size.
+
+    A batch file holds ``{"results": [...], "seconds": s}`` (the batch's compute time in
+    its worker); files of earlier versions hold the bare list (seconds unknown: None).
+    """
+    try:
+        obj = pickle.loads(path.read_bytes())
+    except Exception:
+        return None
+    vals, secs = (obj.get("results"), obj.get("seconds")) if isinstance(obj, dict) else (obj, None)
+    if not isinstance(vals, list) or len(vals) != size:
+        return None
+    return vals, secs
 
 
 def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
               checkpoint_dir=None, job_key=None, batch_size=None, desc=None,
-              progress=True):
+              progress=True, timing=None):
     """Apply ``fn`` to every task, in parallel, with checkpoints and a progress bar.
 
     Parameters
@@ -117,6 +135,13 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
     progress : bool
         Show progress: a live tqdm bar on a terminal, else (an executed notebook, a
         log) one final line (``Progress``).
+    timing : dict, optional
+        Filled with what the job cost, so that a resumed run does not report only its
+        own share: ``batches``, ``resumed`` (batches read from checkpoints),
+        ``task_seconds`` (the summed compute time of every batch, in whichever run it
+        was computed; seconds), ``untimed`` (resumed batches written by a version that
+        did not record their time: not in ``task_seconds``) and ``wall_seconds`` (this
+        call).
 
     Returns
     -------
@@ -138,6 +163,8 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
     bounds = [(b, min(b + batch_size, n)) for b in range(0, n, batch_size)]
     results = [None] * n
     done = set()
+    secs = {}
+    t_start = time.perf_counter()
     ckdir = None
     if checkpoint_dir is not None:
         if job_key is None:
@@ -152,14 +179,10 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
         ckdir.mkdir(parents=True, exist_ok=True)
         for bi, (lo, hi) in enumerate(bounds):
             f = ckdir / f"batch-{bi:06d}.pkl"
-            if f.exists():
-                try:
-                    vals = pickle.loads(f.read_bytes())
-                except Exception:
-                    continue  # unreadable: redo this batch
-                if len(vals) == hi - lo:
-                    results[lo:hi] = vals
-                    done.add(bi)
+            got = _read_batch(f, hi - lo) if f.exists() else None
+            if got is not None:         # else unreadable or foreign: redo this batch
+                results[lo:hi], secs[bi] = got
+                done.add(bi)
     bar = Progress(n, desc, initial=sum(bounds[b][1] - bounds[b][0] for b in done)) if progress else None
     own = executor is None
     ex = ThreadPoolExecutor(max_workers=workers) if own else executor
@@ -171,10 +194,11 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
         for fut in as_completed(futures):
             bi = futures[fut]
             lo, hi = bounds[bi]
-            vals = fut.result()
+            vals, secs[bi] = fut.result()
             results[lo:hi] = vals
             if ckdir is not None:
-                atomic_write_bytes(ckdir / f"batch-{bi:06d}.pkl", pickle.dumps(vals))
+                atomic_write_bytes(ckdir / f"batch-{bi:06d}.pkl",
+                                   pickle.dumps({"results": vals, "seconds": secs[bi]}))
             if bar is not None:
                 bar.update(hi - lo)
     finally:
@@ -182,4 +206,9 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
             ex.shutdown(wait=True, cancel_futures=True)
         if bar is not None:
             bar.close()
+    if timing is not None:
+        timing.update(batches=len(bounds), resumed=len(done),
+                      task_seconds=float(sum(v for v in secs.values() if v is not None)),
+                      untimed=sum(1 for v in secs.values() if v is None),
+                      wall_seconds=time.perf_counter() - t_start)
     return results

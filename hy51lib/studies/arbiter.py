@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -178,7 +179,8 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
     n_examples : int
         Captures whose forward ODE spins are returned for the figure.
     cache : path, optional
-        Memoise there (``run.store.memo``).
+        Memoise there (``run.store.memo``), and checkpoint every finished capture in its
+        ``checkpoints/`` folder meanwhile (an interrupted run resumes).
 
     Returns
     -------
@@ -213,13 +215,19 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
         th, om = walks["theta"][idx].astype(float), walks["omega"][idx].astype(float)
         tasks = [(float(th[j]), float(om[j]), float(lo[j]), float(hi[j]), ode_orbits,
                   gali_orbits, threshold, body, j < n_examples) for j in range(idx.size)]
+        # one capture per batch, checkpointed beside the memo: a killed run (hours for
+        # 48 high-spin captures) resumes with every finished capture
+        ck = {} if cache is None else dict(checkpoint_dir=Path(cache) / "checkpoints",
+                                           batch_size=1)
         res = ensemble.run_tasks(judge_task, tasks, n_workers=n_workers,
-                                 desc=f"ODE verdicts on {idx.size} {table.kind} captures")
+                                 desc=f"ODE verdicts on {idx.size} {table.kind} captures",
+                                 **(dict(ck, job_key=dict(key, part="captures")) if ck else {}))
         th_on, om_on = onset_states(table, walks, idx)
         ctl = ensemble.run_tasks(
             judge_task, [(float(th_on[j]), float(om_on[j]), float(lo[j]), float(hi[j]),
                           ode_orbits, 1, threshold, body, False) for j in range(idx.size)],
-            n_workers=n_workers, desc="ODE from the capture onsets")
+            n_workers=n_workers, desc="ODE from the capture onsets",
+            **(dict(ck, job_key=dict(key, part="onsets")) if ck else {}))
         mc = map_control(table, th, om, lo, hi, map_orbits) if idx.size else np.zeros(0, bool)
         out = {"trial": walks["trial"][idx] if "trial" in walks else idx,
                "gali_count": np.array([r["gali_count"] for r in res], dtype=np.int64),

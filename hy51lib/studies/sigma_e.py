@@ -193,11 +193,12 @@ class _Setup:
         self.cache = paths.cache_folder(p["mode"], SECTION)
         self.ck = self.cache / "ck"
 
-    def counts(self, tasks, job_key, desc):
-        """Orbit counts of ``tasks`` (dicts overriding ``base``), checkpointed."""
+    def counts(self, tasks, job_key, desc, timing=None):
+        """Orbit counts of ``tasks`` (dicts overriding ``base``), checkpointed
+        (``timing``: see ``run.ensemble.run_tasks``)."""
         return ensemble.run_tasks(gali.count_task, [dict(self.base, **t) for t in tasks],
                                   n_workers=self.workers, checkpoint_dir=self.ck,
-                                  job_key=job_key, desc=desc)
+                                  job_key=job_key, desc=desc, timing=timing)
 
     def bisections(self, jobs, **kw):
         """``gali.bisect_task`` of each job, one job per batch (their costs differ widely)."""
@@ -210,12 +211,15 @@ class _Setup:
 def _grid(s):
     def run():
         t0 = time.perf_counter()
+        tm = {}
         res = s.counts([dict(sigma=float(x), e=float(y)) for y in s.ecc for x in s.sig],
-                       s.key, "σ–e grid")
+                       s.key, "σ–e grid", timing=tm)
         shape = (s.p["n_e"], s.p["n_sigma"])
+        # a resumed grid's own wall time is only its share: keep the whole job's compute
         return dict(count=np.array([r[0] for r in res]).reshape(shape),
                     value=np.array([r[1] for r in res]).reshape(shape),
-                    seconds=time.perf_counter() - t0)
+                    seconds=time.perf_counter() - t0, task_seconds=tm["task_seconds"],
+                    resumed=tm["resumed"], untimed=tm["untimed"])
     return store.memo(s.cache, f"{SECTION}-map", s.key, run)
 
 
@@ -520,6 +524,10 @@ def compute(params, *, timer=None):
         "load_average_1min": os.getloadavg()[0],
         "wall_seconds": float(grid["seconds"] + scan["seconds"] + bnd["seconds"]),
         "wall_seconds_grid": float(grid["seconds"]),
+        # the grid's compute summed over its batches, in whichever run each was done
+        # (a resumed run's wall time is only its own share; NaN from older caches)
+        "grid_task_seconds": float(grid["task_seconds"]) if "task_seconds" in grid else math.nan,
+        "grid_resumed_batches": int(grid["resumed"]) if "resumed" in grid else -1,
         "workers": int(s.workers),
     }
     hist = _histories(s, sigma_crit)

@@ -56,3 +56,35 @@ def test_verdicts_on_known_states():
     assert cha["gali_reached"] and cha["gali_count"] < 300
     assert cha["leave_forward"] >= 0 and cha["leave_backward"] >= 0
     assert "omega_forward" not in cha
+
+
+def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypatch):
+    """Every examined capture is checkpointed as it finishes: with the memo gone, a
+    rerun reads all of them back (the integrations are not called again) and returns
+    the same verdicts."""
+    from hy51lib.tables import Band, GridSpec, Table
+    m = Table.from_function(GridSpec((Band(950.0, 980.0, 0.5, 8),)),
+                            lambda W, PH: (0.01 * np.sin(2 * PH), 0.0 * W))
+    walks = {"reason": np.array(["captured", "max_orbits", "captured"]),
+             "theta": np.array([0.0, 0.3, 0.4]), "omega": np.array([964.0, 964.0, 964.1]),
+             "theta0": np.array([0.1, 0.2, 0.3]), "omega0": np.array([964.2, 963.0, 964.0]),
+             "capture_orbit": np.array([3, -1, 2]),
+             "last_omega": np.tile([963.9, 964.0, 964.1], (3, 1))}
+    kw = dict(n_captures=2, ode_orbits=15, gali_orbits=15, map_orbits=50, cache=tmp_path,
+              n_workers=1)
+    first = arbiter.arbiter(m, walks, HY51, **kw)
+    assert first["n"] == 2
+    for f in tmp_path.glob("arbiter-*"):
+        f.unlink()                                   # the result is gone, the checkpoints stay
+    assert any((tmp_path / "checkpoints").iterdir())
+
+    def recomputed(task):
+        raise AssertionError("a checkpointed capture was integrated again")
+    recomputed.__qualname__ = arbiter.judge_task.__qualname__   # same checkpoint job
+    recomputed.__module__ = arbiter.judge_task.__module__
+    monkeypatch.setattr(arbiter, "judge_task", recomputed)
+    again = arbiter.arbiter(m, walks, HY51, **kw)
+    for k in ("gali_count", "leave_forward", "leave_backward", "control_leave", "map_control"):
+        assert np.array_equal(first["per_capture"][k], again["per_capture"][k])
+    assert {k: v for k, v in first.items() if k != "per_capture"} == \
+        {k: v for k, v in again.items() if k != "per_capture"}

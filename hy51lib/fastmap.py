@@ -25,7 +25,9 @@ serial chain whose latency bounds it (~60 ns per orbit); the kernel interleaves
 each lane's next table cell as soon as its new state is known, so that the cell
 (somewhere in an 8 MB table in the chaotic zone, outside the L2 cache) arrives while
 the other lanes step: ~25 ns per orbit with 8 lanes, against ~39 ns without the
-prefetch.  The loop writes no history: each lane keeps a snapshot of its state every
+prefetch, on the machine these figures were first measured on.  On a 2-core Xeon at
+2.0 GHz with 2 MiB of L2 per core (2026-12-17, ``make bench``): 65–75 ns with 8 lanes
+against 100–110 ns for a plain serial walk (one lane, no prefetch).  The loop writes no history: each lane keeps a snapshot of its state every
 K orbits, and the last K orbits of a finished trial are replayed from it with the
 reference step (``step``; the replay must end in the walk's final state, bit for
 bit, or ``walk_many`` raises).  Array indices are unsigned so that numba emits no
@@ -72,10 +74,11 @@ from .body import HY51
 from .core.tuplemap import (KERNEL_VERSION, REASON_CAPTURED, REASON_LEFT_TABLE,
                             REASON_MAX_ORBITS, REASONS, capture_update, reduce_theta, theta_of)
 from .core.tuplemap import quiet_runs as _quiet_runs_kernel
+from .core.tuplemap import log_bin
 from .tables import KINDS
 
 __all__ = ["CaptureDetector", "WalkResult", "QuietRuns", "KINDS", "check_map", "capture_update",
-           "iterate", "walk", "walk_many", "quiet_runs",
+           "iterate", "walk", "walk_many", "quiet_runs", "log_bin",
            "random_initial", "initial_states", "run_ensemble", "trial_group", "REASONS",
            "KERNEL_VERSION", "REASON_CAPTURED", "REASON_MAX_ORBITS", "REASON_LEFT_TABLE"]
 

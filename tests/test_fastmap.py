@@ -326,3 +326,14 @@ def test_quiet_runs_stop_at_the_table_edge_and_validate(table):
             fastmap.quiet_runs(table, 0.1, 50.0, 10, **kw)
     with pytest.raises(ValueError, match="omega0"):
         fastmap.quiet_runs(table, 0.1, 500.0, 10)
+
+
+def test_log_bin_edges():
+    """At 10 bins per decade a run of L orbits goes to bin floor(10 log10 L): 1 -> 0,
+    9 -> 9, 10 -> 10 (a new decade), 100 -> 20; longer runs than the histogram spans go
+    to its last bin.  The stickiness survival bins its censored runs with the same
+    function as the kernel bins the finished ones."""
+    assert [fastmap.log_bin(L, 10, 91) for L in (1, 2, 9, 10, 11, 99, 100)] == \
+        [0, 3, 9, 10, 10, 19, 20]
+    assert fastmap.log_bin(10 ** 12, 10, 91) == 90
+    assert fastmap.log_bin(1000.0, 10, 91) == 30           # a float length (censored runs)

@@ -84,6 +84,14 @@ def capture_update(centre, onset, k, w, band, rate, quiet):
     return c_new, on_new, (not out) & ((k - onset) >= quiet)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def log_bin(length, per_decade, n_bins):
+    """Histogram bin of a run of ``length`` >= 1 orbits: floor(per_decade log10 length),
+    the last of ``n_bins`` bins also holding longer runs (``quiet_runs``, and the
+    survival function of ``studies.stickiness`` that reads its histograms)."""
+    return min(int(math.floor(per_decade * math.log10(length))), n_bins - 1)
+
+
 @njit(cache=True, nogil=True)
 def quiet_runs(ws, k0, centre, onset, band, rate, per_decade, hist, quiets, declared,
                declared_onset, left):
@@ -127,8 +135,7 @@ def quiet_runs(ws, k0, centre, onset, band, rate, per_decade, hist, quiets, decl
         if on_new != onset:
             run = k - onset
             if run >= 1:
-                b = int(math.floor(per_decade * math.log10(run)))
-                hist[min(b, nb - 1)] += 1
+                hist[log_bin(run, per_decade, nb)] += 1
             for i in range(quiets.size):
                 if declared[i] >= 0 and left[i] < 0 and declared_onset[i] == onset:
                     left[i] = k

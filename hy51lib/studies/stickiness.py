@@ -82,7 +82,7 @@ def survival(hist, open_runs, per_decade):
     c = np.zeros(nb)
     for L in np.asarray(open_runs, dtype=float).ravel():
         if L >= 1:
-            c[min(int(math.floor(per_decade * math.log10(L))), nb - 1)] += 1
+            c[fastmap.log_bin(L, per_decade, nb)] += 1
     at_risk = np.cumsum((d + c)[::-1])[::-1]
     with np.errstate(invalid="ignore", divide="ignore"):
         step = np.where(at_risk > 0, 1.0 - d / at_risk, 1.0)

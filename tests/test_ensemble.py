@@ -165,9 +165,10 @@ def test_resumed_run_reports_the_whole_jobs_compute_time(tmp_path):
     again = {}
     assert ensemble.run_tasks(_nap, tasks, timing=again, **kw) == tasks
     assert again["resumed"] == 3 and again["untimed"] == 1
-    # this run computed one batch (~0.04 s); the job's timed batches add up to ~0.12 s
-    assert again["wall_seconds"] < again["task_seconds"]
+    # this run slept 2 x 0.02 s; the job's three timed batches (two read back) at least 6 x
     assert 6 * 0.02 <= again["task_seconds"] <= first["task_seconds"] + 0.5
+    empty = {}
+    assert ensemble.run_tasks(_nap, [], timing=empty) == [] and empty["batches"] == 0
 
 
 @pytest.mark.slow

@@ -151,6 +151,8 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
     tasks = list(tasks)
     n = len(tasks)
     if n == 0:
+        if timing is not None:
+            timing.update(batches=0, resumed=0, task_seconds=0.0, untimed=0, wall_seconds=0.0)
         return []
     workers = int(n_workers) if n_workers else default_workers()
     if workers < 1:

@@ -219,14 +219,16 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
         # 48 high-spin captures) resumes with every finished capture
         ck = {} if cache is None else dict(checkpoint_dir=Path(cache) / "checkpoints",
                                            batch_size=1)
+        tm, tm_on = {}, {}
         res = ensemble.run_tasks(judge_task, tasks, n_workers=n_workers,
                                  desc=f"ODE verdicts on {idx.size} {table.kind} captures",
+                                 timing=tm,
                                  **(dict(ck, job_key=dict(key, part="captures")) if ck else {}))
         th_on, om_on = onset_states(table, walks, idx)
         ctl = ensemble.run_tasks(
             judge_task, [(float(th_on[j]), float(om_on[j]), float(lo[j]), float(hi[j]),
                           ode_orbits, 1, threshold, body, False) for j in range(idx.size)],
-            n_workers=n_workers, desc="ODE from the capture onsets",
+            n_workers=n_workers, desc="ODE from the capture onsets", timing=tm_on,
             **(dict(ck, job_key=dict(key, part="onsets")) if ck else {}))
         mc = map_control(table, th, om, lo, hi, map_orbits) if idx.size else np.zeros(0, bool)
         out = {"trial": walks["trial"][idx] if "trial" in walks else idx,
@@ -242,7 +244,11 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
                "example_map_omega": lw[:n_examples],
                "example_ode_omega": np.array([r["omega_forward"] for r in res[:n_examples]])
                if idx.size else np.zeros((0, ode_orbits + 1)),
-               "seconds": time.perf_counter() - t0}
+               "seconds": time.perf_counter() - t0,
+               # the ODE work of every capture, in whichever run it was done (seconds
+               # above is this run's share when it resumed from checkpoints)
+               "task_seconds": tm.get("task_seconds", 0.0) + tm_on.get("task_seconds", 0.0),
+               "resumed": tm.get("resumed", 0) + tm_on.get("resumed", 0)}
         return out
 
     d = run() if cache is None else store.memo(cache, f"arbiter-{table.kind}", key, run)

@@ -525,8 +525,11 @@ def compute(params, *, timer=None):
         "wall_seconds": float(grid["seconds"] + scan["seconds"] + bnd["seconds"]),
         "wall_seconds_grid": float(grid["seconds"]),
         # the grid's compute summed over its batches, in whichever run each was done
-        # (a resumed run's wall time is only its own share; NaN from older caches)
-        "grid_task_seconds": float(grid["task_seconds"]) if "task_seconds" in grid else math.nan,
+        # (a resumed run's wall time is only its own share); NaN where some batches'
+        # times are unknown (checkpoints or caches of earlier versions)
+        "grid_task_seconds": (float(grid["task_seconds"])
+                              if "task_seconds" in grid and int(grid["untimed"]) == 0
+                              else math.nan),
         "grid_resumed_batches": int(grid["resumed"]) if "resumed" in grid else -1,
         "workers": int(s.workers),
     }

@@ -74,7 +74,9 @@ def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypat
               n_workers=1)
     first = arbiter.arbiter(m, walks, HY51, **kw)
     assert first["n"] == 2
-    for f in tmp_path.glob("arbiter-*"):
+    memo = list(tmp_path.glob("arbiter-*"))
+    assert memo
+    for f in memo:
         f.unlink()                                   # the result is gone, the checkpoints stay
     assert any((tmp_path / "checkpoints").iterdir())
 
@@ -88,3 +90,7 @@ def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypat
         assert np.array_equal(first["per_capture"][k], again["per_capture"][k])
     assert {k: v for k, v in first.items() if k != "per_capture"} == \
         {k: v for k, v in again.items() if k != "per_capture"}
+    # the resumed run did no ODE work, but reports the whole job's
+    assert int(again["per_capture"]["resumed"]) == 4
+    assert float(again["per_capture"]["task_seconds"]) == pytest.approx(
+        float(first["per_capture"]["task_seconds"]))

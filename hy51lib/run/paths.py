@@ -63,6 +63,12 @@ def cache_folder(mode, name, root=None) -> Path:
     return d
 
 
+def checkpoint_folder(cache) -> Path:
+    """Where the checkpointed batches (``run.ensemble.run_tasks``) of work memoised in the
+    cache folder ``cache`` live: its ``checkpoints/`` subfolder (created when used)."""
+    return Path(cache) / "checkpoints"
+
+
 def relative(path, root=None) -> str:
     """``path`` relative to the project root when inside it (for printed messages:
     executed notebooks must hold no absolute paths of the machine they ran on)."""

@@ -30,14 +30,13 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 
 from .. import HY51, fastmap, gali, planar
 from .._validate import check_int, check_real
 from ..core.dop853 import INTEGRATOR_VERSION
-from ..run import ensemble, store
+from ..run import ensemble, paths, store
 
 __all__ = ["VERSION", "leave_orbit", "decay_law", "reverse", "judge_task", "select",
            "onset_states", "map_control", "arbiter", "clopper_pearson"]
@@ -217,19 +216,20 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
                   gali_orbits, threshold, body, j < n_examples) for j in range(idx.size)]
         # one capture per batch, checkpointed beside the memo: a killed run (hours for
         # 48 high-spin captures) resumes with every finished capture
-        ck = {} if cache is None else dict(checkpoint_dir=Path(cache) / "checkpoints",
-                                           batch_size=1)
+        def ck(part):
+            return {} if cache is None else dict(
+                checkpoint_dir=paths.checkpoint_folder(cache), batch_size=1,
+                job_key=dict(key, part=part))
         tm, tm_on = {}, {}
         res = ensemble.run_tasks(judge_task, tasks, n_workers=n_workers,
                                  desc=f"ODE verdicts on {idx.size} {table.kind} captures",
-                                 timing=tm,
-                                 **(dict(ck, job_key=dict(key, part="captures")) if ck else {}))
+                                 timing=tm, **ck("captures"))
         th_on, om_on = onset_states(table, walks, idx)
         ctl = ensemble.run_tasks(
             judge_task, [(float(th_on[j]), float(om_on[j]), float(lo[j]), float(hi[j]),
                           ode_orbits, 1, threshold, body, False) for j in range(idx.size)],
             n_workers=n_workers, desc="ODE from the capture onsets", timing=tm_on,
-            **(dict(ck, job_key=dict(key, part="onsets")) if ck else {}))
+            **ck("onsets"))
         mc = map_control(table, th, om, lo, hi, map_orbits) if idx.size else np.zeros(0, bool)
         out = {"trial": walks["trial"][idx] if "trial" in walks else idx,
                "gali_count": np.array([r["gali_count"] for r in res], dtype=np.int64),

@@ -149,7 +149,7 @@ def _scan(p, cache, workers):
     def run():
         w0, c0 = time.perf_counter(), time.process_time()
         res = ensemble.run_tasks(islands.scan_task, starts, n_workers=workers,
-                                 checkpoint_dir=cache / "checkpoints", job_key=key,
+                                 checkpoint_dir=paths.checkpoint_folder(cache), job_key=key,
                                  batch_size=40, desc="atlas scan")
         out = {k: np.array([np.nan if r[k] is None else r[k] for r in res], dtype=float)
                for k in _SCALARS}

@@ -345,7 +345,7 @@ def run_walks(table, n, orbits, p, cache, n_workers, name="captures-ensemble"):
         res = fastmap.run_ensemble(table, n, orbits, p["master_seed"], detector=det,
                                    keep=p["keep"], omega_range=tuple(p["omega0_range"]),
                                    n_workers=n_workers, group_size=p["group_size"],
-                                   lanes=p["lanes"], checkpoint_dir=cache / "checkpoints")
+                                   lanes=p["lanes"], checkpoint_dir=paths.checkpoint_folder(cache))
         out = pack(res, p["keep"])
         out["seconds"] = time.perf_counter() - t0
         out["cpu_seconds"] = time.process_time() - c0

@@ -30,13 +30,12 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 
 from .. import fastmap
 from .._validate import check_int, check_real
-from ..run import ensemble, store
+from ..run import ensemble, paths, store
 
 __all__ = ["VERSION", "sticky_task", "survival", "power_law_fit", "stickiness"]
 
@@ -159,7 +158,7 @@ def stickiness(m, walks, *, n_walks, n_orbits, detector, quiets=(20_000, 200_000
         tasks = [(m, float(th0[i]), float(w0[i]), n_orbits, detector, tuple(quiets),
                   per_decade, n_decades) for i in range(n_walks)]
         # one walk per batch, checkpointed beside the memo: an interrupted run resumes
-        ck = None if cache is None else dict(checkpoint_dir=Path(cache) / "checkpoints",
+        ck = None if cache is None else dict(checkpoint_dir=paths.checkpoint_folder(cache),
                                              job_key=key)
         res = ensemble.run_tasks(sticky_task, tasks, n_workers=n_workers, batch_size=1,
                                  desc=f"quiet runs of {n_walks} {m.kind} walks", **(ck or {}))

@@ -505,7 +505,8 @@ def trial_group(task):
 
 def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=CaptureDetector(),
                  keep=2000, omega_range=(0.0, 970.0), executor=None, n_workers=None,
-                 checkpoint_dir=None, group_size=32, lanes=8, progress=True, first_trial=0):
+                 checkpoint_dir=None, group_size=32, lanes=8, progress=True, first_trial=0,
+                 timing=None):
     """N independent walks from random initial conditions (see ``random_initial``).
 
     Trial ``i`` draws its initial state from ``ensemble.trial_rng(master_seed, i)``, so
@@ -533,6 +534,9 @@ def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=Capture
     first_trial : int
         Run trials ``first_trial … first_trial + n_trials − 1`` (an ensemble extended in
         stages is the same as one run at once).
+    timing : dict, optional
+        Filled as ``run.ensemble.run_tasks`` fills it; one batch is one group, so
+        ``resumed_batches`` are the groups read from checkpoints.
 
     Returns
     -------
@@ -569,5 +573,6 @@ def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=Capture
     res = run_tasks(trial_group, tasks, executor=executor, n_workers=n_workers,
                     checkpoint_dir=checkpoint_dir,
                     job_key=job if checkpoint_dir is not None else None,
-                    batch_size=1, desc=f"{n_trials} {table.kind} walks", progress=progress)
+                    batch_size=1, desc=f"{n_trials} {table.kind} walks", progress=progress,
+                    timing=timing)
     return [d for grp in res for d in grp]

@@ -356,12 +356,15 @@ print(report.text_table(dict(zip(names, rows)), cols))
 # and backward for `arbiter_ode_orbits` orbits; controls: the ODE from the state at
 # the capture onset, and the map from the declared state moved by 1e-10 n
 # (`hy51lib.studies.arbiter`).  Fractions carry Clopper–Pearson 95 % intervals.
+# Every capture of every map is also continued on its own map for `continue_orbits`
+# more orbits (`escaped_after_capture_fraction`: the share that leaves its band; a
+# sticky episode ends, an attractor of the map does not).
 
 # %%
 K = list(R["ode_arbiter"])
 print(report.text_table({k: R[k] for k in K}, ("n_trials", "max_orbits", "fraction_captured", "fraction_captured_by_5e7",
-      "capture_orbits_q25", "capture_orbits_q50", "regular_fraction", "low_end_fraction", "area_error_rms", "area_error_rms_bulk",
-      "ns_per_orbit_core")))
+      "capture_orbits_q25", "capture_orbits_q50", "regular_fraction", "low_end_fraction", "escaped_after_capture_fraction",
+      "area_error_rms", "area_error_rms_bulk", "ns_per_orbit_core")))
 print(report.text_table(R["ode_arbiter"], ("n", "regular", "leaves_forward", "leaves_backward",
       "ode_stays", "control_stays", "map_control_stays", "orbits", "gali_orbits")))
 

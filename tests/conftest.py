@@ -18,3 +18,16 @@ def heyoka_planar():
         return float(ta.state[0]), float(ta.state[1])
 
     return run
+
+
+@pytest.fixture(scope="session")
+def toy_table():
+    """A chaotic-looking synthetic fast map over two bands, 0–200 n (values are not
+    physics): walks on it capture and wander within seconds."""
+    import numpy as np
+
+    from hy51lib.tables import Band, GridSpec, Table
+    spec = GridSpec((Band(0.0, 60.0, 0.5, 16), Band(50.0, 200.0, 1.0, 12)))
+    return Table.from_function(spec, lambda W, P: (
+        3.0 * np.exp(-W / 80.0) * np.sin(2 * P + 0.05 * W) - 0.002 * (W - 100.0),
+        0.05 * np.cos(2 * P) * np.exp(-W / 60.0)))

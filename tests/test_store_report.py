@@ -100,6 +100,8 @@ def test_reference_file_is_consistent():
     for r in rows:
         assert {"section", "key", "where", "quantity"} <= set(r)
         assert r.get("compare", "abs") in kinds
+        assert set(r) <= {"section", "key", "where", "quantity", "paper", "compare",
+                          "tolerance", "note", "unreached"}, r["key"]
         if r.get("compare", "abs") in ("abs", "rel", "factor"):
             assert "tolerance" in r, r
         # What the paper does not state has no paper value, and nothing to compare with;
@@ -127,3 +129,27 @@ def test_bounds_are_compared_as_bounds(tmp_path):
     root = _mini_root(tmp_path, rows, {"s": {"x": 0.08, "y": 0.19}})
     table = {r["key"]: r["status"] for r in report.reproduction_table(root)}
     assert table == {"x": "agrees", "y": "differs"}
+
+
+def test_a_quantity_beyond_the_run_is_compared_by_its_bound(tmp_path):
+    """A quantile the run did not reach (None) is shown as "> bound" (the row's
+    ``unreached`` key) and differs only when the bound alone is outside the tolerance."""
+    rows = [{"section": "s", "key": f"q{i}", "where": "-", "quantity": "q", "paper": 6.5e6,
+             "compare": "factor", "tolerance": 1.5, "unreached": "orbits"} for i in (1, 2)]
+    rows.append({"section": "s", "key": "q3", "where": "-", "quantity": "q", "paper": 1e7,
+                 "compare": "factor", "tolerance": 1.5, "unreached": "orbits"})
+    rows.append({"section": "s", "key": "q4", "where": "-", "quantity": "q", "paper": 2e8,
+                 "compare": "abs", "tolerance": 1e7})
+    rows += [{"section": "s", "key": f"q{i}", "where": "-", "quantity": "q", "paper": p,
+              "compare": "at_least", "unreached": "orbits"} for i, p in ((5, 1e7), (6, 2e7))]
+    root = _mini_root(tmp_path, rows, {"s": {"q1": None, "q2": 8e6, "q3": None, "q4": None,
+                                             "q5": None, "q6": None, "orbits": 1.2e7}})
+    table = {r["key"]: (r["status"], r["ours_text"]) for r in report.reproduction_table(root)}
+    # 1.2e7 / 6.5e6 = 1.85 > 1.5: beyond the bound it is certainly outside the factor
+    assert table["q1"] == ("differs", "> 1.2e+07")
+    assert table["q2"] == ("agrees", "8e+06")
+    assert table["q3"] == ("undetermined", "> 1.2e+07")    # 1.2 < 1.5: could still agree
+    assert table["q4"][0] == "not computed"                # no bound named: not guessed
+    assert table["q5"][0] == "agrees"          # above 1.2e7, so at least the paper's 1e7
+    assert table["q6"][0] == "undetermined"    # above 1.2e7 says nothing of "at least 2e7"
+    assert "| q (`s.q1`) | 6.5e+06 | > 1.2e+07 |" in report.write_reproduction(root).read_text()

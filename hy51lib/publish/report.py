@@ -103,6 +103,26 @@ def _compare(row, ours):
     raise ValueError(f"unknown compare kind {kind!r} in row {row.get('key')}")
 
 
+def _compare_above(row, bound):
+    """(difference text, status) of a row whose value was not reached within the run:
+    it lies above ``bound`` (a row's ``unreached`` names the key of the bound, e.g. a
+    capture quantile beyond the orbits walked).  It *differs* when the bound alone puts
+    it outside the tolerance, else it is *undetermined*."""
+    paper = row.get("paper")
+    kind = row.get("compare", "abs")
+    if paper is None or kind == "info":
+        return "—", "reported"
+    b = float(paper)
+    tol = float(row.get("tolerance", 0.0))
+    if kind == "at_least":           # above a bound at or over the paper's: holds
+        return f"> {bound - b:+.3g}", "agrees" if bound >= b else "undetermined"
+    out = {"abs": bound - b > tol, "rel": bound - b > tol * abs(b),
+           "factor": b > 0 and bound / b > tol, "at_most": bound > b}.get(kind)
+    if out is None:
+        raise ValueError(f"compare {kind!r} of row {row.get('key')} has no lower-bound form")
+    return f"> {bound - b:+.3g}", "differs" if out else "undetermined"
+
+
 def reproduction_table(root=None, mode="paper"):
     """Rows (dicts) of the reproduction table: paper value, ours, difference, status."""
     root = Path(root) if root is not None else project_root()
@@ -114,8 +134,16 @@ def reproduction_table(root=None, mode="paper"):
             cache[sec] = load_results(sec, mode, root)
         doc = cache[sec]
         ours = None if doc is None else _lookup(doc, row["key"])
-        diff, status = _compare(row, ours)
-        rows.append({**row, "ours": ours, "difference": diff, "status": status,
+        bound = None if doc is None or ours is not None or not row.get("unreached") else \
+            _lookup(doc, row["unreached"])
+        if bound is not None:
+            diff, status = _compare_above(row, float(bound))
+            text = f"> {_fmt(float(bound))}"
+        else:
+            diff, status = _compare(row, ours)
+            text = _fmt(ours)
+        rows.append({**row, "ours": ours, "ours_text": text, "difference": diff,
+                     "status": status,
                      "commit": None if doc is None else doc.get("_meta", {}).get("commit")})
     return rows
 
@@ -130,8 +158,9 @@ def write_reproduction(root=None, mode="paper", path=None):
              "Status: *agrees* — within the stated tolerance (a bound the paper states is "
              "compared as a bound: ≤ paper, ≥ paper); *differs* — outside it (every such row "
              "has a note); *reported* — the paper states no value to compare with (its "
-             "paper column is empty); *not computed* — its section has not run in paper mode "
-             "yet.", "",
+             "paper column is empty); *undetermined* — ours was not reached within the run "
+             "(\"> bound\") and the bound does not decide; *not computed* — its section has "
+             "not run in paper mode yet.", "",
              "| where | quantity | paper | ours | difference | tolerance | status |",
              "|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -144,7 +173,7 @@ def write_reproduction(root=None, mode="paper", path=None):
         elif r.get("compare") in ("at_least", "at_most"):
             tol_txt = "≥ paper" if r["compare"] == "at_least" else "≤ paper"
         lines.append(f"| {r['where']} | {r['quantity']} (`{r['section']}.{r['key']}`) | "
-                     f"{_fmt(r.get('paper'))} | {_fmt(r['ours'])} | {r['difference']} | "
+                     f"{_fmt(r.get('paper'))} | {r['ours_text']} | {r['difference']} | "
                      f"{tol_txt} | {r['status']} |")
     counts = {}
     for r in rows:

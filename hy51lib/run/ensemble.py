@@ -137,7 +137,8 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
         log) one final line (``Progress``).
     timing : dict, optional
         Filled with what the job cost, so that a resumed run does not report only its
-        own share: ``batches``, ``resumed`` (batches read from checkpoints),
+        own share: ``batches``, ``resumed`` (batches read from checkpoints) and
+        ``resumed_batches`` (their indices),
         ``task_seconds`` (the summed compute time of every batch, in whichever run it
         was computed; seconds), ``untimed`` (resumed batches written by a version that
         did not record their time: not in ``task_seconds``) and ``wall_seconds`` (this
@@ -152,7 +153,8 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
     n = len(tasks)
     if n == 0:
         if timing is not None:
-            timing.update(batches=0, resumed=0, task_seconds=0.0, untimed=0, wall_seconds=0.0)
+            timing.update(batches=0, resumed=0, resumed_batches=[], task_seconds=0.0,
+                          untimed=0, wall_seconds=0.0)
         return []
     workers = int(n_workers) if n_workers else default_workers()
     if workers < 1:
@@ -209,7 +211,7 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
         if bar is not None:
             bar.close()
     if timing is not None:
-        timing.update(batches=len(bounds), resumed=len(done),
+        timing.update(batches=len(bounds), resumed=len(done), resumed_batches=sorted(done),
                       task_seconds=float(sum(v for v in secs.values() if v is not None)),
                       untimed=sum(1 for v in secs.values() if v is None),
                       wall_seconds=time.perf_counter() - t_start)

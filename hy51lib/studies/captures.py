@@ -342,14 +342,24 @@ def run_walks(table, n, orbits, p, cache, n_workers, name="captures-ensemble"):
 
     def walk():
         t0, c0 = time.perf_counter(), time.process_time()
+        tm = {}
         res = fastmap.run_ensemble(table, n, orbits, p["master_seed"], detector=det,
                                    keep=p["keep"], omega_range=tuple(p["omega0_range"]),
                                    n_workers=n_workers, group_size=p["group_size"],
-                                   lanes=p["lanes"], checkpoint_dir=paths.checkpoint_folder(cache))
+                                   lanes=p["lanes"], checkpoint_dir=paths.checkpoint_folder(cache),
+                                   timing=tm)
         out = pack(res, p["keep"])
         out["seconds"] = time.perf_counter() - t0
         out["cpu_seconds"] = time.process_time() - c0
         out["workers"] = n_workers
+        # which trials this call walked (the rest came from checkpoints of earlier runs):
+        # the walker's speed is this call's CPU time over their orbits only
+        walked = np.ones(n, dtype=bool)
+        for g in tm["resumed_batches"]:
+            walked[g * p["group_size"]:(g + 1) * p["group_size"]] = False
+        out["walked_here"] = walked
+        out["task_seconds"] = tm["task_seconds"]
+        out["untimed_groups"] = tm["untimed"]
         return out
 
     return store.memo(cache, name, key, walk)
@@ -818,10 +828,12 @@ AREA_RANGE_BULK = (16.0, 470.0)
 _BLOCK_SKIP = ("end_states",)
 
 
-def map_block(m, walks, rows, p, n_trials, max_orbits):
+def map_block(m, walks, rows, p, n_trials, max_orbits, escape=None):
     """The statistics block of one map's ensemble (the keys of the top level, plus the
-    map's area errors, the fraction captured by 5e7 orbits and its walker's speed)."""
-    st = statistics(walks, rows, n_bootstrap=p["bootstrap"])
+    map's area errors, the fraction captured by 5e7 orbits and its walker's speed; with
+    ``escape`` (``permanence``) the fraction of its captures that leave the band when
+    continued)."""
+    st = statistics(walks, rows, escape=escape, n_bootstrap=p["bootstrap"])
     out = {"kind": m.kind, "n_trials": n_trials, "max_orbits": float(max_orbits)}
     out.update({k: v for k, v in st.items() if k not in _BLOCK_SKIP})
     cut = truncated_summary(walks, n_trials, min(50_000_000, max_orbits),
@@ -831,11 +843,22 @@ def map_block(m, walks, rows, p, n_trials, max_orbits):
     out["area_error_rms"], out["area_error_mean"] = area_error(m, phi_margin=margin)
     out["area_error_rms_bulk"], out["area_error_mean_bulk"] = area_error(
         m, AREA_RANGE_BULK, phi_margin=margin)
-    orbits = float(walks["n_orbits"].sum())
-    out["orbits_simulated"] = orbits
+    out["orbits_simulated"] = float(walks["n_orbits"].sum())
     out["ensemble_seconds"] = float(walks["seconds"])
-    out["ns_per_orbit_core"] = 1e9 * float(walks["cpu_seconds"]) / max(orbits, 1.0)
+    out["ns_per_orbit_core"] = walker_ns_per_orbit(walks)
     return out
+
+
+def walker_ns_per_orbit(walks, wall=False):
+    """Nanoseconds per map orbit and core of the run that made ``walks`` (``run_walks``):
+    its CPU time (``wall``: wall time × workers) over the orbits of the trials it walked
+    itself (``walked_here``; caches written before that was recorded count every
+    trial).  None when it walked none."""
+    here = np.asarray(walks.get("walked_here", np.ones(len(walks["n_orbits"]), dtype=bool)))
+    orbits = float(np.sum(walks["n_orbits"][here]))
+    spent = (float(walks["seconds"]) * int(walks["workers"]) if wall
+             else float(walks["cpu_seconds"]))
+    return 1e9 * spent / orbits if orbits > 0 else None
 
 
 def other_maps(table, body, p, cache, n_workers, maps=None):
@@ -851,8 +874,9 @@ def other_maps(table, body, p, cache, n_workers, maps=None):
     Returns
     -------
     dict
-        ``{kind: {"map", "walks", "rows", "block", "example", "regular_states",
-        "regular_order"}}``: ``example`` is that map's walk for Fig. 1
+        ``{kind: {"map", "walks", "rows", "escape", "block", "example",
+        "regular_states", "regular_order"}}``: ``escape`` its captures continued
+        (``permanence``), ``example`` that map's walk for Fig. 1
         (``example_walk``), the regular states (n) and their q those of Fig. 2.
     """
     from .. import symplectic
@@ -868,8 +892,10 @@ def other_maps(table, body, p, cache, n_workers, maps=None):
         w = run_walks(m, n, orbits, p, cache, n_workers, name=f"captures-{kind}")
         rows = census(w, p["classify_theta_concentration"], p["low_end_max_n"])
         states, order = regular_states(rows)
-        out[kind] = {"map": m, "walks": w, "rows": rows,
-                     "block": map_block(m, w, rows, p, n, orbits),
+        # its captures continued as the main ensemble's are: do they leave again?
+        esc = permanence(m, w, p, cache, n_workers)
+        out[kind] = {"map": m, "walks": w, "rows": rows, "escape": esc,
+                     "block": map_block(m, w, rows, p, n, orbits, escape=esc),
                      "example": example_walk(m, w, rows, onsets(w, rows)[1]),
                      "regular_states": states, "regular_order": order}
     return out
@@ -919,7 +945,8 @@ def refine(table, fid, walks, others, p, cache, n_workers):
                                  seam=seam)
 
 
-def verdict(blocks, arbiter_counts, stick=None, quiet=None, refined=None, rows=None):
+def verdict(blocks, arbiter_counts, stick=None, quiet=None, refined=None, rows=None,
+            continued=None):
     """The one-sentence answer, written from the numbers (no number is typed in).
 
     The claim made depends on the evidence: a map whose captures the ODE finds mostly
@@ -929,7 +956,9 @@ def verdict(blocks, arbiter_counts, stick=None, quiet=None, refined=None, rows=N
     map's quiet runs and whether the walks its detector (threshold ``quiet``) declares
     captured leave again; ``refined`` (``refinement.converged``) and ``rows`` (its
     rows) how the fraction captured moves from our grid to the grid twice as fine in
-    ω, and what the published nodes do under our interpolants."""
+    ω, and what the published nodes do under our interpolants; ``continued`` (orbits)
+    how many of each map's captures leave their band when the map goes on that long
+    (its block's ``escaped_after_capture_fraction``)."""
     parts = []
     for kind, a in arbiter_counts.items():
         n = a["n"]
@@ -941,10 +970,14 @@ def verdict(blocks, arbiter_counts, stick=None, quiet=None, refined=None, rows=N
         share = a["regular"] / n
         what = ("map-made (regular under the ODE, unreachable from the chaotic sea)"
                 if share > 0.5 else "sticky episodes of the chaotic sea (chaotic under the ODE)")
+        esc = b.get("escaped_after_capture_fraction")
+        again = ("" if continued is None or esc is None else
+                 f", and continued on the map for {continued:.0e} orbits "
+                 f"{100 * esc:.0f} % of its captures leave their band")
         parts.append(f"{a['regular']} of {n} captures of the {kind} map "
                      f"({100 * b.get('fraction_captured', 0):.0f} % of its walks captured) "
                      f"are regular under the ODE and {a['leaves_forward']} leave their band "
-                     f"within {a['orbits']} orbits: {what}")
+                     f"within {a['orbits']} orbits{again}: {what}")
     if stick is not None and math.isfinite(stick["exponent"]):
         pq = next((x for x in stick["per_quiet"] if x["quiet"] == quiet), None)
         text = (f"on the area-preserving map quiet runs survive as t^-{stick['exponent']:.2f} "
@@ -1065,8 +1098,8 @@ def compute(params, *, table=None, maps=None) -> dict:
                   "table_ms_per_orbit_core": info.get("ms_per_orbit_core"),
                   "table_n_orbits": int(table.spec.n_points),
                   "ensemble_seconds": ens_seconds,
-                  "ns_per_orbit_core": 1e9 * float(ens["cpu_seconds"]) / orbits_run,
-                  "ns_per_orbit_core_wall": 1e9 * ens_seconds * int(ens["workers"]) / orbits_run,
+                  "ns_per_orbit_core": walker_ns_per_orbit(ens),
+                  "ns_per_orbit_core_wall": walker_ns_per_orbit(ens, wall=True),
                   "orbits_simulated": float(orbits_run)})
 
     onset, reg_on = onsets(ens, rows)
@@ -1082,7 +1115,8 @@ def compute(params, *, table=None, maps=None) -> dict:
 
     # the same protocol on the other fast maps, and the ODE's verdict on every map's captures
     others = other_maps(table, body, p, cache, workers, maps=maps)
-    blocks = {"bspline": map_block(table, ens, rows, p, p["n_trials"], p["max_orbits"])}
+    blocks = {"bspline": map_block(table, ens, rows, p, p["n_trials"], p["max_orbits"],
+                                   escape=esc)}
     blocks.update({k: d["block"] for k, d in others.items()})
     arb = ode_arbiter({"bspline": {"map": table, "walks": ens}, **others}, body, p, cache,
                       workers)
@@ -1095,7 +1129,8 @@ def compute(params, *, table=None, maps=None) -> dict:
     stats["refinement"] = public(ref_rows)
     stats["refinement_converged"] = converged(ref_rows, p["bootstrap"])
     stats["verdict"] = verdict(blocks, stats["ode_arbiter"], stick, p["quiet_orbits"],
-                               stats["refinement_converged"], stats["refinement"])
+                               stats["refinement_converged"], stats["refinement"],
+                               continued=p["continue_orbits"])
     if stick is not None:
         stats["stickiness_exponent"] = stick["exponent"]
         stats["stickiness_exponent_ci"] = stick["exponent_ci"]
@@ -1110,6 +1145,7 @@ def compute(params, *, table=None, maps=None) -> dict:
                                 "escape": float(esc["seconds"])}
     for k, d in others.items():
         stats["compute_seconds"][f"ensemble_{k}"] = float(d["walks"]["seconds"])
+        stats["compute_seconds"][f"escape_{k}"] = float(d["escape"]["seconds"])
     for k, a in arb.items():
         stats["compute_seconds"][f"arbiter_{k}"] = float(a["per_capture"]["seconds"])
     if stick is not None:

@@ -22,9 +22,10 @@ own number of orbits, the capture detector runs along the walk without ever stop
 
 The walks are the map's reference step chained chunk to chunk, which is the ensemble
 walker's arithmetic; ``stickiness`` checks it: where a threshold equals the ensemble's
-own detector and the orbits are the ensemble's, every declaration must fall at the
-ensemble's capture orbit and every uncaptured walk must end in the ensemble's final
-state (``ensemble_mismatches`` counts the trials where that fails; 0 expected).
+own detector, every declaration must fall at the ensemble's capture orbit, a walk the
+ensemble captured later (or never) must not be declared captured, and where the orbits
+are the ensemble's every uncaptured walk must end in the ensemble's final state
+(``ensemble_mismatches`` counts the trials where that fails; 0 expected).
 """
 from __future__ import annotations
 
@@ -124,8 +125,9 @@ def stickiness(m, walks, *, n_walks, n_orbits, detector, quiets=(20_000, 200_000
     n_bootstrap : int
         Resamples of walks for the exponent's interval.
     ensemble_quiet, ensemble_orbits : int, optional
-        The ensemble's own threshold and orbits: where both match a threshold here and
-        ``n_orbits``, the walks are checked against the ensemble.
+        The ensemble's own threshold and orbits: where the threshold is one here and
+        the ensemble walked at least ``n_orbits``, the walks are checked against it
+        (declarations; final states too when the orbits are equal).
     cache : path, optional
         Memoise there (``run.store.memo``).
 
@@ -194,16 +196,20 @@ def stickiness(m, walks, *, n_walks, n_orbits, detector, quiets=(20_000, 200_000
             "stay_q50": (float(np.median((left - dec)[got & (left >= 0)]))
                          if (got & (left >= 0)).any() else None)})
     checked = mismatches = 0
-    if ensemble_quiet in quiets and ensemble_orbits == n_orbits:
+    if ensemble_quiet in quiets and ensemble_orbits is not None and ensemble_orbits >= n_orbits:
         iq = quiets.index(ensemble_quiet)
         for i in range(n_walks):
             reason = str(walks["reason"][i])
-            if reason == "captured":
+            if reason == "captured" and int(walks["n_orbits"][i]) <= n_orbits:
                 ok = (d["declared"][i, iq] == int(walks["n_orbits"][i])
                       and d["declared_onset"][i, iq] == int(walks["capture_orbit"][i]))
-            elif reason == "max_orbits":
+            elif reason == "max_orbits" and ensemble_orbits == n_orbits:
                 ok = (d["declared"][i, iq] < 0
                       and float(d["omega"][i]) == float(walks["omega"][i]))
+            elif reason in ("captured", "max_orbits"):
+                # the ensemble walked on past these walks' end (captured later, or not
+                # at all): nothing may be declared within them
+                ok = d["declared"][i, iq] < 0
             else:
                 continue
             checked += 1

@@ -169,6 +169,15 @@ def test_small_run_three_maps_and_the_arbiter(run):
         lo, hi = a["regular_ci"]
         assert lo <= a["regular"] / max(a["n"], 1) <= hi
     assert R["bspline"]["fraction_captured"] == R["fraction_captured"]
+    # every map's captures are continued as the main ensemble's are, one verdict per capture
+    for kind in ("symplectic", "published"):
+        e, b = res["maps"][kind]["escape"], R[kind]
+        n_cap = round(b["fraction_captured"] * b["n_trials"])
+        assert e["escaped"].size == n_cap and np.all(e["excursion"] >= 0)
+        if n_cap:
+            assert b["escaped_after_capture_fraction"] == e["escaped"].mean()
+            assert sum(v[1] for v in b["escaped_after_capture_by_kind"].values()) == n_cap
+            assert np.array_equal(e["escaped"], e["excursion"] > study.DEFAULTS["band_n"])
     # the symplectic map is area-preserving above its seam (956 n; the 5 % of the test
     # points below it see the plain table)
     assert R["symplectic"]["area_error_rms"] < 0.3 * R["bspline"]["area_error_rms"]
@@ -309,3 +318,44 @@ def test_small_run_refinement(run):
     assert not any(k.startswith("_") for r in rows for k in r)     # no per-trial dumps
     v = res["results"]["verdict"]
     assert "refining our grid twice in ω" in v and "on the published nodes" in v
+
+
+def test_a_resumed_ensemble_times_only_the_trials_it_walked(tmp_path, toy_table):
+    """run_walks records which trials it walked itself: a run resumed from checkpoints
+    has the same walks bit for bit, marks the resumed groups, and divides its CPU time by
+    the orbits of the walked trials only (its speed is not diluted by resumed work)."""
+    m = toy_table
+    p = study.validate(dict(mode="ci", group_size=2, quiet_orbits=100, omega0_range=[60.0, 150.0],
+                            keep=8))
+    first = study.run_walks(m, 6, 20_000, p, tmp_path, 2)
+    assert first["walked_here"].all() and first["untimed_groups"] == 0
+    assert first["task_seconds"] > 0
+    (memo,) = tmp_path.glob("captures-ensemble-*.npz")
+    memo.unlink()
+    (ck,) = [d for d in (tmp_path / "checkpoints").iterdir()]
+    (ck / "batch-000001.pkl").unlink()              # group 1 (trials 2, 3) is walked again
+    again = study.run_walks(m, 6, 20_000, p, tmp_path, 2)
+    assert again["walked_here"].tolist() == [False, False, True, True, False, False]
+    for k in ("theta", "omega", "n_orbits", "capture_orbit"):
+        assert np.array_equal(again[k], first[k])
+    ns = study.walker_ns_per_orbit(again)
+    assert ns == pytest.approx(1e9 * float(again["cpu_seconds"]) / again["n_orbits"][2:4].sum())
+    old = {k: v for k, v in again.items() if k != "walked_here"}   # a cache from before
+    assert study.walker_ns_per_orbit(old) < ns
+
+
+def test_the_verdict_reads_the_numbers_it_is_given():
+    """The verdict is written from its inputs: the share regular under the ODE decides
+    the claim, and the continued walks are quoted only when given."""
+    blocks = {"published": {"fraction_captured": 1.0, "escaped_after_capture_fraction": 0.0078},
+              "symplectic": {"fraction_captured": 0.4, "escaped_after_capture_fraction": 0.9}}
+    arb = {"published": {"n": 48, "regular": 48, "leaves_forward": 0, "orbits": 10_000},
+           "symplectic": {"n": 48, "regular": 5, "leaves_forward": 30, "orbits": 10_000}}
+    v = study.verdict(blocks, arb, continued=10_000_000)
+    assert ("48 of 48 captures of the published map (100 % of its walks captured) are regular "
+            "under the ODE and 0 leave their band within 10000 orbits, and continued on the map "
+            "for 1e+07 orbits 1 % of its captures leave their band: map-made") in v
+    assert ("5 of 48 captures of the symplectic map (40 % of its walks captured) are regular "
+            "under the ODE and 30 leave their band within 10000 orbits, and continued on the "
+            "map for 1e+07 orbits 90 % of its captures leave their band: sticky episodes") in v
+    assert "continued" not in study.verdict(blocks, arb)

@@ -6,7 +6,6 @@ import pytest
 
 from hy51lib import fastmap
 from hy51lib.studies import stickiness as st
-from hy51lib.tables import Band, GridSpec, Table
 
 
 def _binned(lengths, per_decade=10, n_bins=90):
@@ -42,21 +41,25 @@ def test_kaplan_meier_counts_censored_runs_at_risk():
     assert math.isnan(st.power_law_fit(t, s, 1e5, 1e6)[0])
 
 
-def test_stickiness_checks_its_walks_against_the_ensemble():
-    """On a synthetic chaotic map the walks from an ensemble's initial states declare
-    where that ensemble's walker did and end where its uncaptured walks ended; a tampered
-    ensemble is caught."""
-    spec = GridSpec((Band(0.0, 60.0, 0.5, 16), Band(50.0, 200.0, 1.0, 12)))
-    m = Table.from_function(spec, lambda W, P: (
-        3.0 * np.exp(-W / 80.0) * np.sin(2 * P + 0.05 * W) - 0.002 * (W - 100.0),
-        0.05 * np.cos(2 * P) * np.exp(-W / 60.0)))
-    det = fastmap.CaptureDetector(quiet_orbits=500)
-    res = fastmap.run_ensemble(m, 6, 40_000, 5, detector=det, keep=8, n_workers=2,
+def _ensemble(m, quiet, n):
+    """``n`` walks of 4e4 orbits on ``m`` with a detector of ``quiet`` orbits, as the
+    arrays ``stickiness`` reads of an ensemble."""
+    det = fastmap.CaptureDetector(quiet_orbits=quiet)
+    res = fastmap.run_ensemble(m, n, 40_000, 5, detector=det, keep=8, n_workers=2,
                                omega_range=(60.0, 150.0))
     walks = {k: np.array([r[k] for r in res]) for k in
              ("theta0", "omega0", "omega", "n_orbits", "reason")}
     walks["capture_orbit"] = np.array([-1 if r["capture_orbit"] is None else r["capture_orbit"]
                                        for r in res])
+    return det, walks
+
+
+def test_stickiness_checks_its_walks_against_the_ensemble(toy_table):
+    """On a synthetic chaotic map the walks from an ensemble's initial states declare
+    where that ensemble's walker did and end where its uncaptured walks ended; a tampered
+    ensemble is caught."""
+    m = toy_table
+    det, walks = _ensemble(m, 500, 6)
     kw = dict(n_walks=6, n_orbits=40_000, detector=det, quiets=(50, 500, 5000),
               fit_range=(2.0, 1e3), n_bootstrap=50, ensemble_quiet=500,
               ensemble_orbits=40_000, n_workers=2)
@@ -70,6 +73,28 @@ def test_stickiness_checks_its_walks_against_the_ensemble():
     out2 = st.stickiness(m, bad, **kw)
     n_max = int(np.sum(walks["reason"] == "max_orbits"))
     assert n_max > 0 and out2["ensemble_mismatches"] == n_max
+
+
+def test_a_longer_ensemble_checks_the_declarations(toy_table):
+    """Against an ensemble that walked twice as long, the walks it captured within the
+    stickiness orbits are declared where it declared them, and the rest (captured later or
+    never) are not declared; moving one capture beyond the stickiness orbits is caught."""
+    m = toy_table
+    det, walks = _ensemble(m, 100, 8)
+    kw = dict(n_walks=8, n_orbits=15_000, detector=det, quiets=(50, 100), fit_range=(2.0, 1e3),
+              n_bootstrap=20, ensemble_quiet=100, ensemble_orbits=40_000, n_workers=2)
+    out = st.stickiness(m, walks, **kw)
+    cap = walks["reason"] == "captured"
+    early = cap & (walks["n_orbits"] <= 15_000)
+    # all three cases occur: captured within the walks, captured later, never captured
+    assert early.any() and (cap & ~early).any() and (~cap).any()
+    assert out["ensemble_checked"] == np.isin(walks["reason"], ["captured", "max_orbits"]).sum()
+    assert out["ensemble_mismatches"] == 0
+    assert out["per_quiet"][1]["fraction_declared"] == early.mean()
+    i = int(np.nonzero(early)[0][0])
+    late = dict(walks, n_orbits=walks["n_orbits"].copy())
+    late["n_orbits"][i] = 15_001         # as if declared after the stickiness walks end
+    assert st.stickiness(m, late, **kw)["ensemble_mismatches"] == 1
 
 
 def test_bad_input():

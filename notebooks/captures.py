@@ -93,8 +93,8 @@ convergence_levels = [[[2, 2, 2, 2], [1, 1, 1, 1]],
                       [[2, 4, 4, 4], [2, 2, 2, 2]]]
 bootstrap = 2000                # resamples for the 95 % intervals
 map_kinds = ["symplectic", "published"]  # other fast maps walked by the same protocol
-symplectic_trials = 128         # ... trials on the area-preserving map (hy51lib.symplectic)
-symplectic_max_orbits = 50_000_000   # ... orbits per trial there
+symplectic_trials = 512         # ... trials on the area-preserving map (hy51lib.symplectic)
+symplectic_max_orbits = 250_000_000  # ... orbits per trial there
 published_trials = 512          # ... trials on the authors' own map (hy51lib.published)
 published_max_orbits = 250_000_000   # ... orbits per trial there
 arbiter_captures = 48           # ODE arbiter: the first captures of each map examined

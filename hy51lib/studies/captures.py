@@ -78,8 +78,8 @@ DEFAULTS = dict(
                         [[2, 4, 4, 4], [2, 2, 2, 2]]],
     bootstrap=2000,                 # resamples for the 95 % intervals
     map_kinds=["symplectic", "published"],  # other fast maps walked by the same protocol
-    symplectic_trials=128,          # ... trials on the area-preserving map
-    symplectic_max_orbits=50_000_000,   # ... orbits per trial there
+    symplectic_trials=512,          # ... trials on the area-preserving map
+    symplectic_max_orbits=250_000_000,  # ... orbits per trial there
     published_trials=512,           # ... trials on the authors' published map
     published_max_orbits=250_000_000,   # ... orbits per trial there
     arbiter_captures=48,            # ODE arbiter: captures examined per map (the first ones)

@@ -25,6 +25,12 @@ final aphelion state):
   for ``map_orbits`` orbits (does the map keep it in the band?).
 
 Counts are reported with Clopper–Pearson 95 % intervals of the fractions.
+
+The GALI(2) verdicts and the band runs are cached apart (``arbiter-<kind>-gali`` and
+``arbiter-<kind>-ode``), each under the inputs it reads: the band runs are ~95 % of
+the work (3 × ``ode_orbits`` orbits per capture against at most ``gali_orbits`` with
+tangents), and a change of the tangent kernel (``gali.kernel_version("taylor")``) only
+reruns GALI(2) — minutes, where the whole arbiter of the §2 paper run took hours.
 """
 from __future__ import annotations
 
@@ -38,7 +44,7 @@ from .._validate import check_int, check_real
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, paths, store
 
-__all__ = ["VERSION", "leave_orbit", "decay_law", "reverse", "judge_task", "select",
+__all__ = ["VERSION", "leave_orbit", "decay_law", "reverse", "gali_task", "band_task", "select",
            "onset_states", "map_control", "arbiter", "clopper_pearson"]
 
 #: Bumped whenever a change alters the arbiter's verdicts (part of its cache key).
@@ -94,23 +100,35 @@ def reverse(theta, omega, n_orbits, body=HY51):
     return -th, om
 
 
-def judge_task(task):
-    """GALI(2), forward and backward runs from one state (module level: any executor).
+def gali_task(task):
+    """GALI(2) under the ODE from one state (module level: any executor).
 
-    ``task`` = (θ rad, ω n, band lo, band hi (n), ode_orbits, gali_orbits, threshold,
-    body, keep_series).  Returns a dict of the verdicts (see the module notes); with
-    ``keep_series`` also ``omega_forward`` (the ODE's aphelion spins, every orbit).
-    """
-    theta, omega, lo, hi, n_ode, n_gali, threshold, body, keep_series = task
+    ``task`` = (θ rad, ω n, gali_orbits, threshold, body).  Returns ``gali_count``,
+    ``gali_reached``, ``gali_value``, the decay ``law`` and its ``gali_rate``,
+    ``gali_exponent`` (``decay_law``)."""
+    theta, omega, n_gali, threshold, body = task
     g = gali.gali2(theta, omega, body, max_orbits=n_gali, threshold=threshold, method="taylor")
     law = decay_law(g.series, threshold)
+    return {"gali_count": int(g.count), "gali_reached": bool(g.reached),
+            "gali_value": float(g.value), "law": law["law"], "gali_rate": law["rate"],
+            "gali_exponent": law["exponent"]}
+
+
+def band_task(task):
+    """The ODE forward (and backward) from one state: when does it leave the band?
+
+    ``task`` = (θ rad, ω n, band lo, band hi (n), ode_orbits, body, backward,
+    keep_series).  Returns ``leave_forward`` (and ``leave_backward`` with ``backward``):
+    the first orbit whose aphelion spin lies outside [lo, hi], −1 if none;
+    ``ode_omega_min``, ``ode_omega_max`` (forward); with ``keep_series`` also
+    ``omega_forward`` (the aphelion spins, every orbit)."""
+    theta, omega, lo, hi, n_ode, body, backward, keep_series = task
     _, om_f = planar.aphelion_section(theta, omega, n_ode, body)
-    _, om_b = reverse(theta, omega, n_ode, body)
-    out = {"gali_count": int(g.count), "gali_reached": bool(g.reached),
-           "gali_value": float(g.value), "law": law["law"], "gali_rate": law["rate"],
-           "gali_exponent": law["exponent"],
-           "leave_forward": leave_orbit(om_f, lo, hi), "leave_backward": leave_orbit(om_b, lo, hi),
+    out = {"leave_forward": leave_orbit(om_f, lo, hi),
            "ode_omega_min": float(om_f.min()), "ode_omega_max": float(om_f.max())}
+    if backward:
+        _, om_b = reverse(theta, omega, n_ode, body)
+        out["leave_backward"] = leave_orbit(om_b, lo, hi)
     if keep_series:
         out["omega_forward"] = om_f
     return out
@@ -178,8 +196,9 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
     n_examples : int
         Captures whose forward ODE spins are returned for the figure.
     cache : path, optional
-        Memoise there (``run.store.memo``), and checkpoint every finished capture in its
-        ``checkpoints/`` folder meanwhile (an interrupted run resumes).
+        Memoise there (``run.store.memo``: the band runs and GALI(2) apart, each keyed by
+        what it reads), and checkpoint every finished capture in its ``checkpoints/``
+        folder meanwhile (an interrupted run resumes).
 
     Returns
     -------
@@ -189,7 +208,9 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
         the onset state), ``map_control_stays``; ``orbits``, ``gali_orbits``; fractions'
         intervals ``*_ci``; per capture (arrays in trial order) ``trial``,
         ``gali_count``, ``law``, ``leave_forward``, ``leave_backward``,
-        ``control_leave``; ``examples`` (trial, map's last spins, ODE spins); ``seconds``.
+        ``control_leave``; ``examples`` (trial, map's last spins, ODE spins);
+        ``seconds`` and ``task_seconds`` (both parts; a part migrated from a combined run
+        has NaN times, counted in the other's).
     """
     n_captures = check_int("n_captures", n_captures, 1)
     ode_orbits = check_int("ode_orbits", ode_orbits, 1)
@@ -199,59 +220,87 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
     band_n = check_real("band_n", band_n, 0.0, math.inf, lo_open=True)
     fastmap.check_map(table)
     idx = select(walks, n_captures)
-    # the verdicts depend on the examined captures only (not on the rest of the ensemble)
-    key = dict(kind="arbiter", version=VERSION, map=table.key(), body=body,
-               captures=store.stable_hash([np.asarray(walks[k])[idx] for k in _INPUTS]),
-               idx=idx, ode_orbits=ode_orbits, gali_orbits=gali_orbits, threshold=threshold,
-               map_orbits=map_orbits, band_n=band_n, n_examples=n_examples,
-               integrator=INTEGRATOR_VERSION, gali_kernel=gali.kernel_version("taylor"))
+    # the verdicts depend on the examined captures only (not on the rest of the ensemble);
+    # each part is keyed by what it reads (the module notes)
+    common = dict(version=VERSION, map=table.key(), body=body,
+                  captures=store.stable_hash([np.asarray(walks[k])[idx] for k in _INPUTS]),
+                  idx=idx)
+    key_ode = dict(kind="arbiter-ode", **common, ode_orbits=ode_orbits, map_orbits=map_orbits,
+                   band_n=band_n, n_examples=n_examples, integrator=INTEGRATOR_VERSION)
+    key_gali = dict(kind="arbiter-gali", **common, gali_orbits=gali_orbits, threshold=threshold,
+                    gali_kernel=gali.kernel_version("taylor"))
+    lw = walks["last_omega"][idx]
+    lo = np.nanmin(lw, axis=1) - band_n
+    hi = np.nanmax(lw, axis=1) + band_n
+    th, om = walks["theta"][idx].astype(float), walks["omega"][idx].astype(float)
 
-    def run():
+    # one capture per batch, checkpointed beside the memo: a killed run (hours for 48
+    # high-spin captures) resumes with every finished capture
+    def ck(key, part):
+        return {} if cache is None else dict(
+            checkpoint_dir=paths.checkpoint_folder(cache), batch_size=1,
+            job_key=dict(key, part=part))
+
+    def run_ode():
         t0 = time.perf_counter()
-        lw = walks["last_omega"][idx]
-        lo = np.nanmin(lw, axis=1) - band_n
-        hi = np.nanmax(lw, axis=1) + band_n
-        th, om = walks["theta"][idx].astype(float), walks["omega"][idx].astype(float)
-        tasks = [(float(th[j]), float(om[j]), float(lo[j]), float(hi[j]), ode_orbits,
-                  gali_orbits, threshold, body, j < n_examples) for j in range(idx.size)]
-        # one capture per batch, checkpointed beside the memo: a killed run (hours for
-        # 48 high-spin captures) resumes with every finished capture
-        def ck(part):
-            return {} if cache is None else dict(
-                checkpoint_dir=paths.checkpoint_folder(cache), batch_size=1,
-                job_key=dict(key, part=part))
         tm, tm_on = {}, {}
-        res = ensemble.run_tasks(judge_task, tasks, n_workers=n_workers,
-                                 desc=f"ODE verdicts on {idx.size} {table.kind} captures",
-                                 timing=tm, **ck("captures"))
+        res = ensemble.run_tasks(
+            band_task, [(float(th[j]), float(om[j]), float(lo[j]), float(hi[j]), ode_orbits,
+                         body, True, j < n_examples) for j in range(idx.size)],
+            n_workers=n_workers, desc=f"ODE band runs of {idx.size} {table.kind} captures",
+            timing=tm, **ck(key_ode, "captures"))
         th_on, om_on = onset_states(table, walks, idx)
         ctl = ensemble.run_tasks(
-            judge_task, [(float(th_on[j]), float(om_on[j]), float(lo[j]), float(hi[j]),
-                          ode_orbits, 1, threshold, body, False) for j in range(idx.size)],
+            band_task, [(float(th_on[j]), float(om_on[j]), float(lo[j]), float(hi[j]),
+                         ode_orbits, body, False, False) for j in range(idx.size)],
             n_workers=n_workers, desc="ODE from the capture onsets", timing=tm_on,
-            **ck("onsets"))
+            **ck(key_ode, "onsets"))
         mc = map_control(table, th, om, lo, hi, map_orbits) if idx.size else np.zeros(0, bool)
-        out = {"trial": walks["trial"][idx] if "trial" in walks else idx,
-               "gali_count": np.array([r["gali_count"] for r in res], dtype=np.int64),
-               "gali_reached": np.array([r["gali_reached"] for r in res], dtype=bool),
-               "law": np.array([r["law"] for r in res]),
-               "gali_rate": np.array([r["gali_rate"] for r in res]),
-               "leave_forward": np.array([r["leave_forward"] for r in res], dtype=np.int64),
-               "leave_backward": np.array([r["leave_backward"] for r in res], dtype=np.int64),
-               "control_leave": np.array([r["leave_forward"] for r in ctl], dtype=np.int64),
-               "map_control": mc, "band_lo": lo, "band_hi": hi,
-               "example_trial": idx[:n_examples],
-               "example_map_omega": lw[:n_examples],
-               "example_ode_omega": np.array([r["omega_forward"] for r in res[:n_examples]])
-               if idx.size else np.zeros((0, ode_orbits + 1)),
-               "seconds": time.perf_counter() - t0,
-               # the ODE work of every capture, in whichever run it was done (seconds
-               # above is this run's share when it resumed from checkpoints)
-               "task_seconds": tm.get("task_seconds", 0.0) + tm_on.get("task_seconds", 0.0),
-               "resumed": tm.get("resumed", 0) + tm_on.get("resumed", 0)}
-        return out
+        return {"trial": walks["trial"][idx] if "trial" in walks else idx,
+                "leave_forward": np.array([r["leave_forward"] for r in res], dtype=np.int64),
+                "leave_backward": np.array([r["leave_backward"] for r in res], dtype=np.int64),
+                "control_leave": np.array([r["leave_forward"] for r in ctl], dtype=np.int64),
+                "map_control": mc, "band_lo": lo, "band_hi": hi,
+                "example_trial": idx[:n_examples],
+                "example_map_omega": lw[:n_examples],
+                "example_ode_omega": np.array([r["omega_forward"] for r in res[:n_examples]])
+                if idx.size else np.zeros((0, ode_orbits + 1)),
+                "seconds": time.perf_counter() - t0,
+                # the work of every capture, in whichever run it was done (seconds above
+                # is this run's share when it resumed from checkpoints)
+                "task_seconds": tm.get("task_seconds", 0.0) + tm_on.get("task_seconds", 0.0),
+                "resumed": tm.get("resumed", 0) + tm_on.get("resumed", 0)}
 
-    d = run() if cache is None else store.memo(cache, f"arbiter-{table.kind}", key, run)
+    def run_gali():
+        t0 = time.perf_counter()
+        tm = {}
+        res = ensemble.run_tasks(
+            gali_task, [(float(th[j]), float(om[j]), gali_orbits, threshold, body)
+                        for j in range(idx.size)],
+            n_workers=n_workers, desc=f"GALI(2) of {idx.size} {table.kind} captures",
+            timing=tm, **ck(key_gali, "gali"))
+        return {"gali_count": np.array([r["gali_count"] for r in res], dtype=np.int64),
+                "gali_reached": np.array([r["gali_reached"] for r in res], dtype=bool),
+                "law": np.array([r["law"] for r in res]),
+                "gali_rate": np.array([r["gali_rate"] for r in res]),
+                "seconds": time.perf_counter() - t0,
+                "task_seconds": tm.get("task_seconds", 0.0), "resumed": tm.get("resumed", 0)}
+
+    if cache is None:
+        d_ode, d_gali = run_ode(), run_gali()
+    else:
+        d_ode = store.memo(cache, f"arbiter-{table.kind}-ode", key_ode, run_ode)
+        d_gali = store.memo(cache, f"arbiter-{table.kind}-gali", key_gali, run_gali)
+    d = {**d_gali, **d_ode}
+    # both parts' times; NaN in a part means "not timed apart" (its time is in the
+    # other's), and memos older than a field lack it
+    for k in ("seconds", "task_seconds", "resumed"):
+        v = [float(x[k]) for x in (d_ode, d_gali) if k in x]
+        if v:
+            finite = [a for a in v if math.isfinite(a)]
+            d[k] = float(sum(finite)) if finite else math.nan
+    if "resumed" in d:
+        d["resumed"] = int(d["resumed"])
     n = int(idx.size)
     counts = {"n": n, "regular": int(np.sum(~d["gali_reached"])),
               "leaves_forward": int(np.sum(d["leave_forward"] >= 0)),

@@ -1,8 +1,6 @@
 """hy51lib.studies.arbiter: the time-reversal symmetry it relies on, the decay law of
 GALI(2), the exact binomial intervals, and the verdicts on known regular and chaotic
 states of 2006 HY51."""
-import math
-
 import numpy as np
 import pytest
 
@@ -48,14 +46,19 @@ def test_leave_orbit_and_select():
 def test_verdicts_on_known_states():
     """The centre of the 964:1 island (Fig. 3) is regular and stays in its band both
     ways; a state of the chaotic sea at 300 n is chaotic and leaves."""
-    reg = arbiter.judge_task((0.0, 964.0, 962.0, 966.0, 300, 300, 1e-10, HY51, True))
+    reg = arbiter.gali_task((0.0, 964.0, 300, 1e-10, HY51))
     assert not reg["gali_reached"] and reg["law"] == "power"
+    reg = arbiter.band_task((0.0, 964.0, 962.0, 966.0, 300, HY51, True, True))
     assert reg["leave_forward"] == reg["leave_backward"] == -1
     assert reg["omega_forward"].size == 301
-    cha = arbiter.judge_task((0.3, 300.0, 298.0, 302.0, 300, 300, 1e-10, HY51, False))
+    cha = arbiter.gali_task((0.3, 300.0, 300, 1e-10, HY51))
     assert cha["gali_reached"] and cha["gali_count"] < 300
+    cha = arbiter.band_task((0.3, 300.0, 298.0, 302.0, 300, HY51, True, False))
     assert cha["leave_forward"] >= 0 and cha["leave_backward"] >= 0
     assert "omega_forward" not in cha
+    # forward only: the same forward verdict, no backward run
+    fwd = arbiter.band_task((0.3, 300.0, 298.0, 302.0, 300, HY51, False, False))
+    assert fwd["leave_forward"] == cha["leave_forward"] and "leave_backward" not in fwd
 
 
 def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypatch):
@@ -80,17 +83,59 @@ def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypat
         f.unlink()                                   # the result is gone, the checkpoints stay
     assert any((tmp_path / "checkpoints").iterdir())
 
-    def recomputed(task):
-        raise AssertionError("a checkpointed capture was integrated again")
-    recomputed.__qualname__ = arbiter.judge_task.__qualname__   # same checkpoint job
-    recomputed.__module__ = arbiter.judge_task.__module__
-    monkeypatch.setattr(arbiter, "judge_task", recomputed)
+    for name in ("band_task", "gali_task"):
+        def recomputed(task):
+            raise AssertionError("a checkpointed capture was integrated again")
+        recomputed.__qualname__ = getattr(arbiter, name).__qualname__   # same checkpoint job
+        recomputed.__module__ = getattr(arbiter, name).__module__
+        monkeypatch.setattr(arbiter, name, recomputed)
     again = arbiter.arbiter(m, walks, HY51, **kw)
     for k in ("gali_count", "leave_forward", "leave_backward", "control_leave", "map_control"):
         assert np.array_equal(first["per_capture"][k], again["per_capture"][k])
     assert {k: v for k, v in first.items() if k != "per_capture"} == \
         {k: v for k, v in again.items() if k != "per_capture"}
     # the resumed run did no ODE work, but reports the whole job's
-    assert int(again["per_capture"]["resumed"]) == 4
+    assert int(again["per_capture"]["resumed"]) == 6          # band, onset and GALI runs
     assert float(again["per_capture"]["task_seconds"]) == pytest.approx(
         float(first["per_capture"]["task_seconds"]))
+
+
+def test_a_new_tangent_kernel_reruns_only_gali(tmp_path, monkeypatch):
+    """The band runs and GALI(2) are cached apart: with another tangent-kernel version
+    the band runs (~95 % of the arbiter's work) are read back, only GALI(2) is redone,
+    and the verdicts are those of the first run."""
+    from hy51lib import gali
+    from hy51lib.tables import Band, GridSpec, Table
+    m = Table.from_function(GridSpec((Band(950.0, 980.0, 0.5, 8),)),
+                            lambda W, PH: (0.01 * np.sin(2 * PH), 0.0 * W))
+    walks = {"reason": np.array(["captured", "captured"]),
+             "theta": np.array([0.0, 0.4]), "omega": np.array([964.0, 964.1]),
+             "theta0": np.array([0.1, 0.3]), "omega0": np.array([964.2, 964.0]),
+             "capture_orbit": np.array([3, 2]),
+             "last_omega": np.tile([963.9, 964.0, 964.1], (2, 1))}
+    kw = dict(n_captures=2, ode_orbits=15, gali_orbits=15, map_orbits=50, cache=tmp_path,
+              n_workers=1)
+    first = arbiter.arbiter(m, walks, HY51, **kw)
+    assert len(list(tmp_path.glob("arbiter-bspline-ode-*.npz"))) == 1
+    assert len(list(tmp_path.glob("arbiter-bspline-gali-*.npz"))) == 1
+    calls = {"gali": 0}
+    real = arbiter.gali_task
+
+    def counted(task):
+        calls["gali"] += 1
+        return real(task)
+    counted.__qualname__, counted.__module__ = real.__qualname__, real.__module__
+
+    def no_band(task):
+        raise AssertionError("the band runs were redone for a tangent-kernel change")
+    no_band.__qualname__ = arbiter.band_task.__qualname__
+    no_band.__module__ = arbiter.band_task.__module__
+    monkeypatch.setattr(arbiter, "gali_task", counted)
+    monkeypatch.setattr(arbiter, "band_task", no_band)
+    version = gali.kernel_version("taylor")
+    monkeypatch.setattr(gali, "kernel_version", lambda method="dop853": version + "+next")
+    again = arbiter.arbiter(m, walks, HY51, **kw)
+    assert calls["gali"] == 2
+    assert len(list(tmp_path.glob("arbiter-bspline-gali-*.npz"))) == 2
+    for k in ("gali_count", "gali_reached", "leave_forward", "leave_backward", "control_leave"):
+        assert np.array_equal(first["per_capture"][k], again["per_capture"][k])

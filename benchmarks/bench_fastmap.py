@@ -13,12 +13,14 @@ robust against other processes on a shared machine) and wall time per orbit; the
 the throughput of all cores together (one thread per core, wall time).  Best of
 ``--repeat`` runs.  Target: <= 25 ns per orbit per core.
 
-Two more rows, ratios in the same run: the ensemble walker (8 lanes) against a plain
+Further rows, ratios in the same run: the ensemble walker (8 lanes) against a plain
 serial walk of the same table (one walk, no lanes, no prefetch: ``tuplemap.replay``),
 whose ratio shows how much of the memory latency the lanes hide (goal <= 0.35); the
-walker on the table's coefficients on 2 MiB pages (as built) against the same
-coefficients on ordinary 4 KiB pages (``huge_pages``); and the walker on each kind of map from the same states (``kinds_ns``: the area-preserving
-map at <= 2.4x the B-spline one).
+same two on a table small enough to stay in the cache (``resident_ns``: what is left
+when memory is free, the arithmetic and bookkeeping of an orbit); the walker on the
+table's coefficients on 2 MiB pages (as built) against the same coefficients on
+ordinary 4 KiB pages (``huge_pages``); and the walker on each kind of map from the same
+states (``kinds_ns``: the area-preserving map at <= 2.4x the B-spline one).
 
 Peers, run in the same process and printed as ratios: the same map written the
 straightforward way with scipy (``RectBivariateSpline`` bicubic on the high-spin band,
@@ -83,6 +85,37 @@ def serial_walk_ns(table, th0, w0, n_orbits, repeat):
             replay(table.packed, phi_of(t, w), w, n_orbits, *ring)
         best = min(best, time.thread_time() - c0)
     return 1e9 * best / (len(th0) * n_orbits)
+
+
+def resident_ns(table, n_walks, n_orbits, det, repeat):
+    """ns per orbit (thread CPU, best of ``repeat``) of the 8-lane walker and of the
+    plain serial walk on a table that stays in the L1/L2 cache: one band of the top
+    band's φ resolution, dω ≡ 0 (every walk keeps its ω, so it reads one row of cells,
+    a few tens of kB) and δφ = 0.3 sin 2φ.  The same arithmetic per orbit as on the
+    paper's 8 MB table, without its memory traffic: what the lanes cost when memory is
+    free."""
+    from hy51lib.core.tuplemap import phi_of, replay
+    top = table.spec.bands[-1]
+    small = tables.Table.from_function(
+        tables.GridSpec((tables.Band(960.0, 960.0 + 8 * top.step, top.step, top.n_phi),)),
+        lambda W, PH: (0.0 * W, 0.3 * np.sin(2.0 * PH)))
+    rng = np.random.default_rng(2)
+    th0 = rng.uniform(0, math.pi, n_walks)
+    w0 = rng.uniform(961.0, 960.0 + 7 * top.step, n_walks)
+    fastmap.walk_many(small, th0[:2], w0[:2], 10, det, keep=4)           # compile / load
+    ring = np.zeros(2), np.zeros(2), np.zeros(2)
+    best = {"lanes8": math.inf, "serial": math.inf}
+    for _ in range(repeat):
+        c0 = time.thread_time()
+        fastmap.walk_many(small, th0, w0, n_orbits, det, keep=4, lanes=8)
+        best["lanes8"] = min(best["lanes8"], time.thread_time() - c0)
+        c0 = time.thread_time()
+        for t, w in zip(th0, w0):
+            replay(small.packed, phi_of(t, w), w, n_orbits, *ring)
+        best["serial"] = min(best["serial"], time.thread_time() - c0)
+    out = {k: 1e9 * v / (n_walks * n_orbits) for k, v in best.items()}
+    out["table_bytes"] = int(small.packed.nbytes)
+    return out
 
 
 def huge_pages_ns(table, th0, w0, n_orbits, det, lanes, repeat):
@@ -182,6 +215,13 @@ def main(argv=None):
         "cpu_ns_per_orbit"] / serial
     print(f"plain serial walk (one lane, no prefetch): {serial:6.1f} ns/orbit -> 8 lanes / "
           f"serial = {out['ratio_lanes8_to_serial']:.2f}  (goal <= 0.35)")
+    res = resident_ns(table, args.walks, n_orb, det, args.repeat)
+    out["cache_resident_ns_per_orbit"] = res
+    lanes8 = out["single_thread"].get(8, out["single_thread"][lanes])["cpu_ns_per_orbit"]
+    print(f"on a cache-resident table ({res['table_bytes'] / 1e3:.0f} kB, same arithmetic): "
+          f"8 lanes {res['lanes8']:.1f} ns/orbit, serial {res['serial']:.1f} -> memory is "
+          f"{1 - res['lanes8'] / lanes8:.0%} of the 8-lane time on the paper's table, "
+          f"{1 - res['serial'] / serial:.0%} of the serial walk's")
     hp = huge_pages_ns(table, th0, w0, n_orb, det, 8, args.repeat)
     out["huge_pages_ns_per_orbit"] = hp
     out["ratio_huge_to_ordinary_pages"] = hp["huge_pages"] / hp["ordinary_pages"]

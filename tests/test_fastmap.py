@@ -210,7 +210,7 @@ def test_every_kind_walks_through_the_one_walker(maps, kind):
 def test_kinds_differ_where_their_maps_do(maps):
     """Above the seam the symplectic map is its own map (not the table's), below it is
     the table's, bit for bit; the published interpolant differs from both."""
-    t, s, p = maps["bspline"], maps["symplectic"], maps["published"]
+    t, s = maps["bspline"], maps["symplectic"]
     run = {k: fastmap.iterate(maps[k], 0.4, 120.0, 200)[1] for k in maps}
     assert not np.array_equal(run["bspline"], run["symplectic"])
     assert not np.array_equal(run["bspline"], run["published"])

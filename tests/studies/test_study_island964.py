@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from hy51lib import HY51, islands
+from hy51lib import islands
 from hy51lib.run import ensemble
 from hy51lib.studies import island964 as study
 

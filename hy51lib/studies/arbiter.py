@@ -27,10 +27,10 @@ final aphelion state):
 Counts are reported with Clopper–Pearson 95 % intervals of the fractions.
 
 The GALI(2) verdicts and the band runs are cached apart (``arbiter-<kind>-gali`` and
-``arbiter-<kind>-ode``), each under the inputs it reads: the band runs are ~95 % of
-the work (3 × ``ode_orbits`` orbits per capture against at most ``gali_orbits`` with
-tangents), and a change of the tangent kernel (``gali.kernel_version("taylor")``) only
-reruns GALI(2) — minutes, where the whole arbiter of the §2 paper run took hours.
+``arbiter-<kind>-ode``), each under the inputs it reads: the band runs are most of the
+work (3 × ``ode_orbits`` orbits per capture against at most ``gali_orbits`` with
+tangents, each ~2.3 plain orbits: at least 86 % with the §2 parameters), and a change
+of the tangent kernel (``gali.kernel_version("taylor")``) only reruns GALI(2).
 """
 from __future__ import annotations
 

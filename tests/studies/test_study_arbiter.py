@@ -61,10 +61,9 @@ def test_verdicts_on_known_states():
     assert fwd["leave_forward"] == cha["leave_forward"] and "leave_backward" not in fwd
 
 
-def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypatch):
-    """Every examined capture is checkpointed as it finishes: with the memo gone, a
-    rerun reads all of them back (the integrations are not called again) and returns
-    the same verdicts."""
+def _toy_case(cache):
+    """A small table, three walks of which two are captured, and the arbiter's
+    arguments for them (short runs, cached in ``cache``)."""
     from hy51lib.tables import Band, GridSpec, Table
     m = Table.from_function(GridSpec((Band(950.0, 980.0, 0.5, 8),)),
                             lambda W, PH: (0.01 * np.sin(2 * PH), 0.0 * W))
@@ -73,8 +72,25 @@ def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypat
              "theta0": np.array([0.1, 0.2, 0.3]), "omega0": np.array([964.2, 963.0, 964.0]),
              "capture_orbit": np.array([3, -1, 2]),
              "last_omega": np.tile([963.9, 964.0, 964.1], (3, 1))}
-    kw = dict(n_captures=2, ode_orbits=15, gali_orbits=15, map_orbits=50, cache=tmp_path,
+    kw = dict(n_captures=2, ode_orbits=15, gali_orbits=15, map_orbits=50, cache=cache,
               n_workers=1)
+    return m, walks, kw
+
+
+def _stand_in(monkeypatch, name, fn):
+    """Put ``fn`` in place of ``arbiter.<name>`` under its name, so that the checkpoints
+    of the real task are found for it (they are keyed by the task's name)."""
+    real = getattr(arbiter, name)
+    fn.__qualname__, fn.__module__ = real.__qualname__, real.__module__
+    monkeypatch.setattr(arbiter, name, fn)
+    return real
+
+
+def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypatch):
+    """Every examined capture is checkpointed as it finishes: with the memo gone, a
+    rerun reads all of them back (the integrations are not called again) and returns
+    the same verdicts."""
+    m, walks, kw = _toy_case(tmp_path)
     first = arbiter.arbiter(m, walks, HY51, **kw)
     assert first["n"] == 2
     memo = list(tmp_path.glob("arbiter-*"))
@@ -86,9 +102,7 @@ def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypat
     for name in ("band_task", "gali_task"):
         def recomputed(task):
             raise AssertionError("a checkpointed capture was integrated again")
-        recomputed.__qualname__ = getattr(arbiter, name).__qualname__   # same checkpoint job
-        recomputed.__module__ = getattr(arbiter, name).__module__
-        monkeypatch.setattr(arbiter, name, recomputed)
+        _stand_in(monkeypatch, name, recomputed)
     again = arbiter.arbiter(m, walks, HY51, **kw)
     for k in ("gali_count", "leave_forward", "leave_backward", "control_leave", "map_control"):
         assert np.array_equal(first["per_capture"][k], again["per_capture"][k])
@@ -102,36 +116,23 @@ def test_an_interrupted_arbiter_resumes_from_its_checkpoints(tmp_path, monkeypat
 
 def test_a_new_tangent_kernel_reruns_only_gali(tmp_path, monkeypatch):
     """The band runs and GALI(2) are cached apart: with another tangent-kernel version
-    the band runs (~95 % of the arbiter's work) are read back, only GALI(2) is redone,
+    the band runs (at least 86 % of the arbiter's work) are read back, only GALI(2) is redone,
     and the verdicts are those of the first run."""
     from hy51lib import gali
-    from hy51lib.tables import Band, GridSpec, Table
-    m = Table.from_function(GridSpec((Band(950.0, 980.0, 0.5, 8),)),
-                            lambda W, PH: (0.01 * np.sin(2 * PH), 0.0 * W))
-    walks = {"reason": np.array(["captured", "captured"]),
-             "theta": np.array([0.0, 0.4]), "omega": np.array([964.0, 964.1]),
-             "theta0": np.array([0.1, 0.3]), "omega0": np.array([964.2, 964.0]),
-             "capture_orbit": np.array([3, 2]),
-             "last_omega": np.tile([963.9, 964.0, 964.1], (2, 1))}
-    kw = dict(n_captures=2, ode_orbits=15, gali_orbits=15, map_orbits=50, cache=tmp_path,
-              n_workers=1)
+    m, walks, kw = _toy_case(tmp_path)
     first = arbiter.arbiter(m, walks, HY51, **kw)
     assert len(list(tmp_path.glob("arbiter-bspline-ode-*.npz"))) == 1
     assert len(list(tmp_path.glob("arbiter-bspline-gali-*.npz"))) == 1
     calls = {"gali": 0}
-    real = arbiter.gali_task
 
     def counted(task):
         calls["gali"] += 1
         return real(task)
-    counted.__qualname__, counted.__module__ = real.__qualname__, real.__module__
 
     def no_band(task):
         raise AssertionError("the band runs were redone for a tangent-kernel change")
-    no_band.__qualname__ = arbiter.band_task.__qualname__
-    no_band.__module__ = arbiter.band_task.__module__
-    monkeypatch.setattr(arbiter, "gali_task", counted)
-    monkeypatch.setattr(arbiter, "band_task", no_band)
+    real = _stand_in(monkeypatch, "gali_task", counted)
+    _stand_in(monkeypatch, "band_task", no_band)
     version = gali.kernel_version("taylor")
     monkeypatch.setattr(gali, "kernel_version", lambda method="dop853": version + "+next")
     again = arbiter.arbiter(m, walks, HY51, **kw)

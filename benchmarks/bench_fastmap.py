@@ -94,7 +94,6 @@ def resident_ns(table, n_walks, n_orbits, det, repeat):
     a few tens of kB) and δφ = 0.3 sin 2φ.  The same arithmetic per orbit as on the
     paper's 8 MB table, without its memory traffic: what the lanes cost when memory is
     free."""
-    from hy51lib.core.tuplemap import phi_of, replay
     top = table.spec.bands[-1]
     small = tables.Table.from_function(
         tables.GridSpec((tables.Band(960.0, 960.0 + 8 * top.step, top.step, top.n_phi),)),
@@ -103,19 +102,14 @@ def resident_ns(table, n_walks, n_orbits, det, repeat):
     th0 = rng.uniform(0, math.pi, n_walks)
     w0 = rng.uniform(961.0, 960.0 + 7 * top.step, n_walks)
     fastmap.walk_many(small, th0[:2], w0[:2], 10, det, keep=4)           # compile / load
-    ring = np.zeros(2), np.zeros(2), np.zeros(2)
-    best = {"lanes8": math.inf, "serial": math.inf}
+    best = math.inf
     for _ in range(repeat):
         c0 = time.thread_time()
         fastmap.walk_many(small, th0, w0, n_orbits, det, keep=4, lanes=8)
-        best["lanes8"] = min(best["lanes8"], time.thread_time() - c0)
-        c0 = time.thread_time()
-        for t, w in zip(th0, w0):
-            replay(small.packed, phi_of(t, w), w, n_orbits, *ring)
-        best["serial"] = min(best["serial"], time.thread_time() - c0)
-    out = {k: 1e9 * v / (n_walks * n_orbits) for k, v in best.items()}
-    out["table_bytes"] = int(small.packed.nbytes)
-    return out
+        best = min(best, time.thread_time() - c0)
+    return {"lanes8": 1e9 * best / (n_walks * n_orbits),
+            "serial": serial_walk_ns(small, th0, w0, n_orbits, repeat),
+            "table_bytes": int(small.packed.nbytes)}
 
 
 def huge_pages_ns(table, th0, w0, n_orbits, det, lanes, repeat):

@@ -1,19 +1,33 @@
 # hy51lib: `make figures` reproduces the paper, `make test` runs the tests.
 # Every target creates the virtual environment it needs (.venv) by itself, with only
 # the extras it needs: figures need the notebook runner, not heyoka.py or Dask.
+# Installs come from the lock files in requirements/ (exact versions and hashes, one
+# file per target); `make ... UNLOCKED=1` takes the newest versions pyproject.toml
+# allows instead, and `make lock` regenerates the lock files.
 
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-FIG_STAMP  := $(VENV)/.figures-stamp
-TEST_STAMP := $(VENV)/.test-stamp
-DOCS_STAMP := $(VENV)/.docs-stamp
+LOCKS  := requirements
+ifdef UNLOCKED
+TAG := unlocked
+# $(1): lock file (unused), $(2): extras
+install = $(BIN)/python -m pip install --quiet -e ".[$(2)]"
+else
+TAG := locked
+install = $(BIN)/python -m pip install --quiet --require-hashes -r $(LOCKS)/$(1).txt && \
+	$(BIN)/python -m pip install --quiet --no-deps -e .
+endif
+FIG_STAMP  := $(VENV)/.figures-$(TAG)
+TEST_STAMP := $(VENV)/.test-$(TAG)
+DOCS_STAMP := $(VENV)/.docs-$(TAG)
 export HY51_ROOT := $(CURDIR)
 export MPLBACKEND := Agg
+comma := ,
 # numba's on-disk cache lives in ~/.cache/hy51lib/numba/<hash of every package source>,
 # so every run after the first skips compilation and an edited source recompiles.
 
-.PHONY: all venv test test-fast figures figures-quick report bench html test-html clean distclean help
+.PHONY: all venv test test-fast figures figures-quick report bench html test-html lock clean distclean help
 
 help:
 	@echo "make figures        every notebook at paper fidelity (rewrites figures/, results/paper/, REPRODUCTION.md)"
@@ -24,19 +38,23 @@ help:
 	@echo "make report         regenerate REPRODUCTION.md from results/paper"
 	@echo "make html           the HTML book in _build/html, from the committed notebooks (no re-execution)"
 	@echo "make test-html      open every page of the book in headless Chromium and check it"
+	@echo "make lock           regenerate the lock files in requirements/ (exact versions and hashes)"
 	@echo "make clean          remove CI outputs and caches"
+	@echo "(any target with UNLOCKED=1: install the newest versions pyproject.toml allows)"
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(FIG_STAMP): pyproject.toml | $(VENV)/bin/python
-	$(BIN)/python -m pip install --quiet -e ".[notebooks]"
+$(FIG_STAMP): pyproject.toml $(LOCKS)/figures.txt | $(VENV)/bin/python
+	$(call install,figures,notebooks)
 	@touch $@
 
-$(TEST_STAMP): pyproject.toml | $(VENV)/bin/python
-	$(BIN)/python -m pip install --quiet -e ".[notebooks,test,bench,dask]"
-	$(BIN)/python -m pip install --quiet --no-deps "cffconvert==2.0.0"
+# cffconvert (CITATION.cff validation) pins jsonschema < 4, which breaks nbformat: it is
+# installed without its dependencies, beside its own needs in the test extra
+$(TEST_STAMP): pyproject.toml $(LOCKS)/test.txt $(LOCKS)/cffconvert.txt | $(VENV)/bin/python
+	$(call install,test,notebooks$(comma)test$(comma)bench$(comma)dask)
+	$(BIN)/python -m pip install --quiet --no-deps --require-hashes -r $(LOCKS)/cffconvert.txt
 	@touch $@ $(FIG_STAMP)
 
 venv: $(TEST_STAMP)
@@ -59,9 +77,22 @@ report: $(FIG_STAMP)
 bench: $(TEST_STAMP)
 	@for f in benchmarks/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
 
-$(DOCS_STAMP): $(FIG_STAMP)
-	$(BIN)/python -m pip install --quiet -e ".[docs]"
-	@touch $@
+$(DOCS_STAMP): pyproject.toml $(LOCKS)/docs.txt | $(VENV)/bin/python
+	$(call install,docs,notebooks$(comma)docs)
+	@touch $@ $(FIG_STAMP)
+
+# The lock: one resolution of every extra (all.txt, versions only), then one file per
+# target with exact versions and hashes, constrained to it so that the targets agree.
+# Universal (markers per Python version and platform), for Python >= 3.10.
+LOCK_FLAGS := --universal --python-version 3.10 --quiet --custom-compile-command "make lock"
+lock: | $(VENV)/bin/python
+	$(BIN)/python -m pip install --quiet "uv>=0.5"
+	$(BIN)/uv pip compile pyproject.toml --all-extras $(LOCK_FLAGS) -o $(LOCKS)/all.txt
+	$(BIN)/uv pip compile pyproject.toml --extra notebooks -c $(LOCKS)/all.txt --generate-hashes $(LOCK_FLAGS) -o $(LOCKS)/figures.txt
+	$(BIN)/uv pip compile pyproject.toml --extra notebooks --extra test --extra bench --extra dask -c $(LOCKS)/all.txt --generate-hashes $(LOCK_FLAGS) -o $(LOCKS)/test.txt
+	$(BIN)/uv pip compile pyproject.toml --extra notebooks --extra docs -c $(LOCKS)/all.txt --generate-hashes $(LOCK_FLAGS) -o $(LOCKS)/docs.txt
+	$(BIN)/uv pip compile pyproject.toml --extra live -c $(LOCKS)/all.txt --generate-hashes $(LOCK_FLAGS) -o $(LOCKS)/live.txt
+	$(BIN)/uv pip compile $(LOCKS)/cffconvert.in --no-deps --generate-hashes $(LOCK_FLAGS) -o $(LOCKS)/cffconvert.txt
 
 html: $(DOCS_STAMP)
 	$(BIN)/python docs/build.py

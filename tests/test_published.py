@@ -217,19 +217,35 @@ def test_capture_and_left_table():
     assert r.reason == "max_orbits" and r.n_orbits == 7 and r.omega == 17.0
 
 
+def drift(W, PH):
+    """ω climbs by exactly 0.37 n per orbit whatever φ (δφ alone depends on φ): a walk
+    leaves the top of the table (120 n) after a number of orbits fixed by its ω0."""
+    return 0.37 + 0 * W, 0.3 * np.sin(2 * PH) + 0.1 * np.cos(4 * PH + 0.02 * W)
+
+
 def test_ensemble_reproducible_across_workers(table):
+    """Ensembles are bit for bit the same whatever the workers, groups and lanes: on the
+    chaotic map, and on one whose walks have different lengths by construction, so that
+    lanes finish and refill at different orbits (the property under test)."""
     kw = dict(detector=CaptureDetector(quiet_orbits=300), keep=20, omega_range=(0.0, 100.0),
               progress=False)
-    a = fastmap.run_ensemble(table, 9, 20_000, 11, n_workers=1, group_size=9, lanes=1, **kw)
-    b = fastmap.run_ensemble(table, 9, 20_000, 11, n_workers=2, group_size=2, lanes=4, **kw)
-    assert [r["trial"] for r in a] == list(range(9))
-    for x, y in zip(a, b):
-        for k in x:
-            if isinstance(x[k], np.ndarray):
-                assert np.array_equal(x[k], y[k])
-            else:
-                assert x[k] == y[k]
-    assert len({r["n_orbits"] for r in a}) > 5      # walks of different lengths
+    climb = PublishedTable.from_function(GRID, drift)
+    for m in (table, climb):
+        a = fastmap.run_ensemble(m, 9, 20_000, 11, n_workers=1, group_size=9, lanes=1, **kw)
+        b = fastmap.run_ensemble(m, 9, 20_000, 11, n_workers=2, group_size=2, lanes=4, **kw)
+        assert [r["trial"] for r in a] == list(range(9))
+        for x, y in zip(a, b):
+            for k in x:
+                if isinstance(x[k], np.ndarray):
+                    assert np.array_equal(x[k], y[k])
+                else:
+                    assert x[k] == y[k]
+    # the climbing walks: each leaves the table after ceil((120 - ω0) / 0.37) orbits (up
+    # to one orbit of rounding at the edge): the seeded starts give walks of many lengths
+    n = np.array([r["n_orbits"] for r in a])
+    expect = np.ceil((120.0 - np.array([r["omega0"] for r in a])) / 0.37)
+    assert all(r["reason"] == "left_table" for r in a)
+    assert np.all(np.abs(n - expect) <= 1) and len(set(n)) > 5
 
 
 def test_initial_states_are_fastmap_ones(table):

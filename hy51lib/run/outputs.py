@@ -14,7 +14,8 @@ from pathlib import Path
 from .paths import folders, project_root
 from .store import atomic_write_text, to_jsonable
 
-__all__ = ["save_results", "load_results", "savefig", "provenance"]
+__all__ = ["save_results", "load_results", "savefig", "provenance", "versions", "lock_state",
+           "lock_pins", "LIBRARIES", "LOCK_FILE"]
 
 
 def _git_commit(root):
@@ -35,9 +36,68 @@ def _cpu_model():
     return platform.processor() or None
 
 
-def provenance() -> dict:
-    """Where a result was computed: Python, machine architecture, CPU model, cores."""
-    return {"python": platform.python_version(), "machine": platform.machine(),
+#: The libraries whose versions every result records (``provenance``): the ones whose
+#: arithmetic its numbers pass through.  heyoka.py is added when the process imported it.
+LIBRARIES = ("numpy", "scipy", "numba", "llvmlite")
+
+#: The lock file ``make figures`` installs from (``requirements/``, ``make lock``).
+LOCK_FILE = "requirements/figures.txt"
+
+
+def lock_pins(path) -> dict:
+    """``{name: version}`` of a lock file's pins that apply to this Python and platform
+    (their environment markers evaluated here; names normalised as PEP 503 does)."""
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+    pins = {}
+    for line in Path(path).read_text().splitlines():
+        line = line.strip().rstrip("\\").strip()
+        if not line or line.startswith(("#", "--", "-")):
+            continue
+        req = Requirement(line)
+        if req.marker is not None and not req.marker.evaluate():
+            continue
+        spec = next(iter(req.specifier), None)
+        if spec is not None and spec.operator == "==":
+            pins[canonicalize_name(req.name)] = spec.version
+    return pins
+
+
+def versions() -> dict:
+    """Versions of Python, of ``LIBRARIES`` and (when imported) of heyoka.py."""
+    import sys
+    from importlib.metadata import PackageNotFoundError, version
+    out = {"python": platform.python_version()}
+    names = LIBRARIES + (("heyoka",) if "heyoka" in sys.modules else ())
+    for name in names:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def lock_state(root=None) -> dict:
+    """The lock ``make figures`` installs from: its SHA-256 (first 16 hex digits) and
+    whether the installed versions of ``LIBRARIES`` are the ones it pins for this
+    Python (False after ``UNLOCKED=1``; None without a lock file)."""
+    import hashlib
+    from packaging.utils import canonicalize_name
+    root = Path(root) if root is not None else project_root()
+    f = root / LOCK_FILE
+    if not f.exists():
+        return {"lock": None, "lock_sha256": None, "matches_lock": None}
+    pins = lock_pins(f)
+    have = versions()
+    match = all(pins.get(canonicalize_name(k)) == have[k] for k in LIBRARIES)
+    return {"lock": LOCK_FILE, "lock_sha256": hashlib.sha256(f.read_bytes()).hexdigest()[:16],
+            "matches_lock": match}
+
+
+def provenance(root=None) -> dict:
+    """Where and with what a result was computed: Python and library versions, the lock,
+    machine architecture, CPU model, cores."""
+    return {**versions(), **lock_state(root), "machine": platform.machine(),
             "cpu": _cpu_model(), "cores": os.cpu_count()}
 
 
@@ -60,7 +120,7 @@ def save_results(section, mode, stats, parameters=None, root=None) -> Path:
     doc = {"section": section, "mode": mode, **to_jsonable(stats),
            "_meta": {"hy51lib": __version__, "commit": _git_commit(root),
                      "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-                     **provenance(),
+                     **provenance(root),
                      "parameters": to_jsonable(parameters or {})}}
     atomic_write_text(out, json.dumps(doc, indent=2, sort_keys=False) + "\n")
     return out

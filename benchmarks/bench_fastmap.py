@@ -37,7 +37,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from hy51lib import HY51, fastmap, planar, tables
+from hy51lib import HY51, fastmap, planar
+from hy51lib.maps import bspline, grid
 from hy51lib.run import ensemble
 
 
@@ -74,15 +75,15 @@ def direct_orbit_ns(w0=964.0, n_orbits=20):
 
 def serial_walk_ns(table, th0, w0, n_orbits, repeat):
     """ns per orbit of a plain serial walk of the same table: one walk, no lanes, no
-    prefetch, no detector (``core.tuplemap.replay``, the reference step in a loop)."""
-    from hy51lib.core.tuplemap import phi_of, replay
+    prefetch, no detector (the map's reference replay: its step in a loop)."""
     ring = np.zeros(2), np.zeros(2), np.zeros(2)
-    replay(table.packed, phi_of(th0[0], w0[0]), w0[0], 10, *ring)       # compile / load
+    ph0 = table.start_phases(np.asarray(th0, dtype=float), np.asarray(w0, dtype=float))
+    table.replay_kernel(ph0[0], w0[0], 10, *ring)                        # compile / load
     best = math.inf
     for _ in range(repeat):
         c0 = time.thread_time()
-        for t, w in zip(th0, w0):
-            replay(table.packed, phi_of(t, w), w, n_orbits, *ring)
+        for p, w in zip(ph0, w0):
+            table.replay_kernel(p, w, n_orbits, *ring)
         best = min(best, time.thread_time() - c0)
     return 1e9 * best / (len(th0) * n_orbits)
 
@@ -95,8 +96,8 @@ def resident_ns(table, n_walks, n_orbits, det, repeat):
     paper's 8 MB table, without its memory traffic: what the lanes cost when memory is
     free."""
     top = table.spec.bands[-1]
-    small = tables.Table.from_function(
-        tables.GridSpec((tables.Band(960.0, 960.0 + 8 * top.step, top.step, top.n_phi),)),
+    small = bspline.Table.from_function(
+        grid.GridSpec((grid.Band(960.0, 960.0 + 8 * top.step, top.step, top.n_phi),)),
         lambda W, PH: (0.0 * W, 0.3 * np.sin(2.0 * PH)))
     rng = np.random.default_rng(2)
     th0 = rng.uniform(0, math.pi, n_walks)
@@ -136,7 +137,7 @@ def kinds_ns(table, th0, w0, n_orbits, det, lanes, repeat):
     """ns per orbit (thread CPU, best of ``repeat``) of the ensemble walker on each kind
     of map from the same states: the B-spline table, the area-preserving map fitted to
     it (``symplectic``, seam 800 n) and, if its cache exists, the published table."""
-    from hy51lib import published, symplectic
+    from hy51lib.maps import published, symplectic
     maps = {"bspline": table, "symplectic": symplectic.build(table)}
     if published.table_path().exists():
         maps["published"] = published.load_or_build(verbose=False)
@@ -162,7 +163,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--threads", type=int, default=0, help="0: all cores")
     args = ap.parse_args(argv)
-    table = tables.load_or_build(HY51, args.mode, verbose=False)
+    table = bspline.load_or_build(HY51, args.mode, verbose=False)
     det = fastmap.CaptureDetector(quiet_orbits=10**15)
     n_orb = int(args.orbits)
     rng = np.random.default_rng(1)

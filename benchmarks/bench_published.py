@@ -26,7 +26,8 @@ import time
 
 import numpy as np
 
-from hy51lib import HY51, fastmap, published, tables
+from hy51lib import HY51, fastmap
+from hy51lib.maps import bspline, grid, published
 
 
 def synthetic_kicks(W, PH):
@@ -74,11 +75,11 @@ def main(argv=None):
     else:
         pt = published.load_or_build(verbose=False)
         which = "published"
-    if tables.table_path("paper").exists():
-        bt = tables.load_or_build(HY51, "paper", verbose=False)
+    if bspline.table_path("paper").exists():
+        bt = bspline.load_or_build(HY51, "paper", verbose=False)
         bwhich = "paper"
     else:
-        bt = tables.Table.from_function(tables.GRIDS["paper"], synthetic_kicks)
+        bt = bspline.Table.from_function(grid.GRIDS["paper"], synthetic_kicks)
         bwhich = "synthetic"
     det = fastmap.CaptureDetector(quiet_orbits=10**15)
     rng = np.random.default_rng(1)

@@ -19,7 +19,8 @@ import time
 
 import numpy as np
 
-from hy51lib import HY51, planar, tables
+from hy51lib import HY51, planar
+from hy51lib.maps import bspline, grid
 from hy51lib.core import spline
 from hy51lib.run import ensemble
 
@@ -31,7 +32,7 @@ def main(argv=None):
     ap.add_argument("--rows", type=int, default=3, help="sample rows per band")
     ap.add_argument("--cores", type=int, default=0, help="0: this machine's")
     args = ap.parse_args(argv)
-    spec = tables.GRIDS[args.mode]
+    spec = grid.GRIDS[args.mode]
     p = planar.kernel_params(HY51)
     dw = np.empty(256)
     dp = np.empty(256)
@@ -55,9 +56,9 @@ def main(argv=None):
         print(f"|w| = {w:7.1f} n: {1e3 * c:7.3f} ms/orbit")
     print(f"{spec.n_points} orbits: {total:.0f} core-s, ≈ {total / cores / 60:.1f} min on "
           f"{cores} cores (perfect scaling)")
-    path = tables.table_path(args.mode, HY51)
+    path = bspline.table_path(args.mode, HY51)
     if path.exists():
-        info = tables.load_or_build(HY51, args.mode, verbose=False).info
+        info = bspline.load_or_build(HY51, args.mode, verbose=False).info
         out["recorded_build"] = {k: info.get(k) for k in ("build_seconds", "workers",
                                                            "ms_per_orbit_core")}
         print("recorded build of the cached table:", out["recorded_build"])

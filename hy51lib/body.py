@@ -153,6 +153,20 @@ class Body:
         d.update(changes)
         return Body(**d)
 
+    def as_dict(self) -> dict:
+        """Every field, as plain JSON values (``from_dict`` makes the body again)."""
+        return {"e": self.e, "period": self.period, "sigma": self.sigma,
+                "moments": None if self.moments is None else list(self.moments),
+                "a": self.a, "name": self.name}
+
+    @classmethod
+    def from_dict(cls, d) -> "Body":
+        """The body of ``as_dict`` (or of ``key``: then without ``a`` and ``name``)."""
+        m = d.get("moments")
+        return cls(e=d["e"], period=d["period"], sigma=d.get("sigma"),
+                   moments=None if m is None else tuple(m), a=d.get("a"),
+                   name=d.get("name", ""))
+
     def key(self) -> dict:
         """Every parameter that changes a result, for cache keys."""
         return {"e": self.e, "period": self.period, "sigma": self.sigma,

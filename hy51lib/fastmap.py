@@ -6,13 +6,15 @@ One orbit, aphelion to aphelion, is the map (docs/physics.md, "the fast map")
     w' = w + dω(w, φ)
     θ' = θ + π (w + w') + δφ(w, φ)
 
-with ``w = ω_ap / n`` and dω, δφ interpolated from a table.  Three kinds of map
-(``KINDS``; ``tables.load_or_build(kind=...)``) walk through the same functions here,
-with the same detector, lanes, stop reasons and reproducibility: ``"bspline"``
-(``tables.Table``, ours), ``"symplectic"`` (``symplectic.SymplecticMap``, area-preserving
-above its seam) and ``"published"`` (``published.PublishedTable``, the authors' map).
-Each supplies its jitted kernels (``walk_kernel``, ``record_kernel``, ``replay_kernel``;
-see ``check_map``); what follows describes the B-spline one.
+with ``w = ω_ap / n`` and dω, δφ interpolated from a table.  Every kind of map
+(``KINDS``; ``maps.load(kind, ...)``) walks through the same functions here, with the
+same detector, lanes, stop reasons and reproducibility: ``"bspline"``
+(``maps.bspline.Table``, ours), ``"symplectic"`` (``maps.symplectic.SymplecticMap``,
+area-preserving above its seam), ``"published"`` (``maps.published.PublishedTable``,
+the authors' map) and ``"ode"`` (``maps.ode.OdeMap``, the equation of motion, one
+direct integration per orbit).  Each supplies a scalar step to the one walker
+(``core.walker.make_walker``; the protocol is ``maps.base.FastMap``); what follows
+describes the B-spline map.
 The kernel carries (φ, w), reduced mod π every orbit (θ and θ + π are the same
 orientation; the map depends on θ only through φ, and φ' = φ + 2π w' + δφ), so it keeps
 full precision over 10⁹ orbits; θ_ap = (φ − π w) mod π is recovered where states are
@@ -71,15 +73,16 @@ import numpy as np
 
 from ._validate import check_finite, check_n_orbits
 from .body import HY51
-from .core.tuplemap import (KERNEL_VERSION, REASON_CAPTURED, REASON_LEFT_TABLE,
-                            REASON_MAX_ORBITS, REASONS, capture_update, reduce_theta, theta_of)
-from .core.tuplemap import quiet_runs as _quiet_runs_kernel
-from .core.tuplemap import log_bin
-from .tables import KINDS
+from .core.detector import (REASON_CAPTURED, REASON_LEFT_TABLE, REASON_MAX_ORBITS, REASONS,
+                            capture_update, log_bin)
+from .core.detector import quiet_runs as _quiet_runs_kernel
+from .maps.base import KINDS, check_map, reduce_theta, theta_of
+from .maps.bspline import KERNEL_VERSION
 
 __all__ = ["CaptureDetector", "WalkResult", "QuietRuns", "KINDS", "check_map", "capture_update",
            "iterate", "walk", "walk_many", "quiet_runs", "log_bin",
-           "random_initial", "initial_states", "run_ensemble", "trial_group", "REASONS",
+           "random_initial", "initial_states", "run_ensemble", "trial_group",
+           "run_quiet_ensemble", "quiet_task", "REASONS",
            "KERNEL_VERSION", "REASON_CAPTURED", "REASON_MAX_ORBITS", "REASON_LEFT_TABLE"]
 
 
@@ -119,21 +122,6 @@ class CaptureDetector:
 
     def key(self):
         return {**asdict(self), "kernel": KERNEL_VERSION}
-
-
-def check_map(table):
-    """``table`` if it is a fast map of one of ``KINDS``, else ValueError.
-
-    A fast map is any object with ``kind``, ``reasons``, ``omega_min``/``omega_max``
-    (units of n), ``body``, ``key()``, ``ensemble_key()`` and the three kernels
-    ``walk_kernel``, ``record_kernel`` and ``replay_kernel`` (``tables.Table`` is the
-    reference): the walkers below are the same for every kind.
-    """
-    kind = getattr(table, "kind", None)
-    if kind not in KINDS or not callable(getattr(table, "walk_kernel", None)):
-        raise ValueError(f"table must be a fast map of kind {KINDS} "
-                         f"(tables.load_or_build(kind=...)), got {type(table).__name__}")
-    return table
 
 
 def _check_inside(table, name, omega):
@@ -372,6 +360,18 @@ class QuietRuns:
         inside the table).
     phi, omega : float
         Final state: φ (rad, the walkers' own variable) and ω (units of n).
+    centre, onset : float, int
+        The detector's state after the final state (its band's centre, units of n, and
+        the first orbit of the current run): with ``phi`` and ``omega`` what
+        ``quiet_runs(start=...)`` continues from.
+    omega_min, omega_max : float
+        Range of ω over the walk, units of n.
+    zero_crossings : int
+        Orbits at which ω changed sign (prograde ↔ retrograde).
+    occupancy : ndarray of int or None
+        Orbits whose ω fell in each bin of ``occupancy_edges`` (units of n; states
+        1 … n_orbits), or None when no edges were given.
+    occupancy_edges : ndarray or None
     """
 
     hist: np.ndarray
@@ -385,25 +385,33 @@ class QuietRuns:
     reason: str
     phi: float
     omega: float
+    centre: float = math.nan
+    onset: int = 0
+    omega_min: float = math.nan
+    omega_max: float = math.nan
+    zero_crossings: int = 0
+    occupancy: np.ndarray | None = None
+    occupancy_edges: np.ndarray | None = None
 
 
 def quiet_runs(table, theta0, omega0, n_orbits, detector=CaptureDetector(),
                quiets=(20_000, 200_000, 2_000_000), per_decade=10, n_decades=9,
-               chunk=1_000_000):
+               chunk=1_000_000, *, start=None, occupancy_edges=None):
     """Walk ``n_orbits`` orbits of the map, never stopping, through the capture detector.
 
-    The stickiness statistics of §5: every quiet run's length (``core.tuplemap.
-    quiet_runs``) and, for each threshold in ``quiets``, where a walk stopped by that
-    detector would have been declared captured and whether the walk left the band
-    again afterwards.
+    The stickiness statistics: every quiet run's length (``core.detector.quiet_runs``)
+    and, for each threshold in ``quiets``, where a walk stopped by that detector would
+    have been declared captured and whether the walk left the band again afterwards;
+    and where the walk went (its range of ω, sign changes of ω, the orbits spent in each
+    bin of ``occupancy_edges``).
 
     Parameters
     ----------
     table : fast map (``check_map``)
     theta0, omega0 : float
-        Initial state (rad, units of n inside the table).
+        Initial state (rad, units of n inside the table); ignored with ``start``.
     n_orbits : int
-        Orbits to run (>= 1).
+        Orbits the walk runs in all (>= 1; with ``start``, at least its orbits).
     detector : CaptureDetector
         Its band and rate (its ``quiet_orbits`` is not used: ``quiets`` are).
     quiets : sequence of int
@@ -412,6 +420,13 @@ def quiet_runs(table, theta0, omega0, n_orbits, detector=CaptureDetector(),
         Histogram bins per decade (>= 1) and decades of run length (>= 1).
     chunk : int
         Orbits per call of the map's reference step (>= 1; memory 24 bytes each).
+    start : QuietRuns, optional
+        A walk to continue (an earlier call's result, on the same map with the same
+        detector): the result is the same as one call walking ``n_orbits`` at once
+        (every step of a map depends on its state alone), with its thresholds, bins
+        and occupancy edges.
+    occupancy_edges : array_like, optional
+        Increasing ω bin edges (units of n) of the ``occupancy`` histogram.
 
     Returns
     -------
@@ -421,34 +436,52 @@ def quiet_runs(table, theta0, omega0, n_orbits, detector=CaptureDetector(),
     the walkers' arithmetic bit for bit (``test_quiet_runs_follow_the_walker_and_its_detector``
     in ``tests/test_fastmap.py`` checks the final state and the declaration against
     ``walk``).  It leaves the table: it stops at its last state
-    inside.  The reference steps do not see the symplectic map's Newton status, so
-    callers compare with the ensemble walker where it matters (the captures study does).
+    inside.  The reference steps do not see a step's failure status (the symplectic
+    map's Newton, the ODE map's integration), so callers compare with the ensemble
+    walker where it matters (the captures study does).
     """
     table = check_map(table)
-    theta0 = check_finite("theta0", theta0)
-    omega0 = check_finite("omega0", omega0)
-    _check_inside(table, "omega0", omega0)
-    n_orbits = check_n_orbits(n_orbits, "n_orbits", 1)
     detector = _check_detector(detector)
-    q = np.array([check_n_orbits(x, "quiets", 1) for x in np.atleast_1d(quiets)],
-                 dtype=np.int64)
-    if q.size == 0:
-        raise ValueError("quiets must hold at least one threshold (orbits >= 1)")
-    per_decade = check_n_orbits(per_decade, "per_decade", 1)
-    n_decades = check_n_orbits(n_decades, "n_decades", 1)
     chunk = check_n_orbits(chunk, "chunk", 1)
-    # state 0 in the map's own variables (its walker reduces θ0 and forms φ)
-    r_ph, r_w = np.empty(1), np.empty(1)
-    table.record_kernel(theta0, omega0, 1, 0, 1, r_ph, r_w)
-    phi, w = float(r_ph[0]), float(r_w[0])
-    hist = np.zeros(per_decade * n_decades, dtype=np.int64)
-    declared = np.full(q.size, -1, dtype=np.int64)
-    onset_q = np.full(q.size, -1, dtype=np.int64)
-    left = np.full(q.size, -1, dtype=np.int64)
-    centre, onset = w, 0
-    m = min(chunk, n_orbits)
+    if start is None:
+        theta0 = check_finite("theta0", theta0)
+        omega0 = check_finite("omega0", omega0)
+        _check_inside(table, "omega0", omega0)
+        n_orbits = check_n_orbits(n_orbits, "n_orbits", 1)
+        q = np.array([check_n_orbits(x, "quiets", 1) for x in np.atleast_1d(quiets)],
+                     dtype=np.int64)
+        if q.size == 0:
+            raise ValueError("quiets must hold at least one threshold (orbits >= 1)")
+        per_decade = check_n_orbits(per_decade, "per_decade", 1)
+        n_decades = check_n_orbits(n_decades, "n_decades", 1)
+        edges = None
+        if occupancy_edges is not None:
+            edges = np.asarray(occupancy_edges, dtype=np.float64)
+            if edges.ndim != 1 or edges.size < 2 or not np.all(np.diff(edges) > 0) \
+                    or not np.all(np.isfinite(edges)):
+                raise ValueError("occupancy_edges must be >= 2 increasing finite spins (n)")
+        # state 0 in the map's own variables (its walker reduces θ0 and forms φ)
+        r_ph, r_w = np.empty(1), np.empty(1)
+        table.record_kernel(theta0, omega0, 1, 0, 1, r_ph, r_w)
+        w0 = float(r_w[0])
+        st = QuietRuns(np.zeros(per_decade * n_decades, dtype=np.int64), per_decade, 0, q,
+                       np.full(q.size, -1, dtype=np.int64), np.full(q.size, -1, dtype=np.int64),
+                       np.full(q.size, -1, dtype=np.int64), 0, "max_orbits", float(r_ph[0]), w0,
+                       centre=w0, onset=0, omega_min=w0, omega_max=w0,
+                       occupancy=None if edges is None else np.zeros(edges.size - 1, np.int64),
+                       occupancy_edges=edges)
+    else:
+        if not isinstance(start, QuietRuns):
+            raise ValueError(f"start must be a fastmap.QuietRuns, got {type(start).__name__}")
+        n_orbits = check_n_orbits(n_orbits, "n_orbits", start.n_orbits)
+        st = QuietRuns(**{k: (v.copy() if isinstance(v, np.ndarray) else v)
+                          for k, v in asdict(start).items()})
+        if st.reason != "max_orbits":
+            return st                      # it left the table: there is nothing to continue
+    k, phi, w, centre, onset = st.n_orbits, st.phi, st.omega, st.centre, st.onset
+    m = max(1, min(chunk, n_orbits - k))
     ring_ph, ring_w, ring_dth = np.empty(m + 1), np.empty(m + 1), np.empty(m + 1)
-    k, reason = 0, "max_orbits"
+    lo, hi, crossings = st.omega_min, st.omega_max, st.zero_crossings
     while k < n_orbits:
         n = min(m, n_orbits - k)
         table.replay_kernel(phi, w, n, ring_ph, ring_w, ring_dth)
@@ -457,18 +490,26 @@ def quiet_runs(table, theta0, omega0, n_orbits, detector=CaptureDetector(),
         if bad.size:                      # left the table: stop at the last state inside
             n = int(bad[0])
             ws = ws[:n]
-            reason = "left_table"
+            st.reason = "left_table"
         centre, onset = _quiet_runs_kernel(ws, k, centre, onset, detector.band_n,
-                                    detector.rate_n(table.body), per_decade, hist, q,
-                                    declared, onset_q, left)
-        k += n
+                                           detector.rate_n(table.body), st.per_decade,
+                                           st.hist, st.quiets, st.declared, st.declared_onset,
+                                           st.left)
         if n:
+            lo, hi = min(lo, float(ws.min())), max(hi, float(ws.max()))
+            sign = np.signbit(ring_w[:n + 1])
+            crossings += int(np.count_nonzero(sign[1:] != sign[:-1]))
+            if st.occupancy is not None:
+                st.occupancy += np.histogram(ws, st.occupancy_edges)[0]
             phi, w = float(ring_ph[n]), float(ring_w[n])
-        if reason != "max_orbits":
+        k += n
+        if st.reason != "max_orbits":
             break
     # the run going on at the end began at `onset` (k + 1 if the last state was outside)
-    return QuietRuns(hist, per_decade, int(k + 1 - onset), q, declared, onset_q, left, k, reason,
-                     phi, w)
+    st.n_orbits, st.phi, st.omega, st.centre, st.onset = k, phi, w, float(centre), int(onset)
+    st.omega_min, st.omega_max, st.zero_crossings = lo, hi, crossings
+    st.open_run = int(k + 1 - onset)
+    return st
 
 
 def random_initial(rng, omega_range=(0.0, 970.0)):
@@ -576,3 +617,92 @@ def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=Capture
                     batch_size=1, desc=f"{n_trials} {table.kind} walks", progress=progress,
                     timing=timing)
     return [d for grp in res for d in grp]
+
+
+def quiet_task(task):
+    """One walk of ``run_quiet_ensemble`` to its stage's end (module level: any executor).
+
+    ``task`` = (table, θ0, ω0, orbits, detector, quiets, per_decade, n_decades, edges,
+    chunk, start): ``quiet_runs`` from (θ0, ω0), or continuing ``start``."""
+    table, th, om, orbits, det, quiets, per_decade, n_decades, edges, chunk, start = task
+    return quiet_runs(table, th, om, orbits, det, quiets, per_decade, n_decades, chunk,
+                      start=start, occupancy_edges=edges)
+
+
+def run_quiet_ensemble(table, n_walks, n_orbits, master_seed=0, *, detector=CaptureDetector(),
+                       quiets=(20_000, 200_000, 2_000_000), per_decade=10, n_decades=9,
+                       occupancy_edges=None, omega_range=(0.0, 970.0), stage=None,
+                       chunk=100_000, executor=None, n_workers=None, checkpoint_dir=None,
+                       progress=True, timing=None):
+    """``quiet_runs`` of the first ``n_walks`` trials of an ensemble, never stopped, in stages.
+
+    Walk ``i`` starts from the state ``run_ensemble``'s trial ``i`` starts from
+    (``initial_states(master_seed, ...)``), so the walks of every kind of map with one
+    seed start alike.  The walks advance in stages of ``stage`` orbits (the last one
+    ends at ``n_orbits``), each stage one task per walk through
+    ``run.ensemble.run_tasks`` (threads, or any Executor), checkpointed per walk and
+    stage under ``checkpoint_dir``: a killed run loses at most one stage of one walk
+    per worker, and a longer horizon later reuses every stage already walked.  The
+    result does not depend on the stages, the executor or the workers (a continued walk
+    is the walk run at once: ``quiet_runs(start=...)``).
+
+    Parameters
+    ----------
+    table : fast map (``check_map``; ``maps.ode.OdeMap`` walks the equation of motion)
+    n_walks, n_orbits : int
+        Walks (>= 1) and orbits each (>= 1).
+    master_seed : int
+    detector, quiets, per_decade, n_decades, occupancy_edges, chunk
+        As in ``quiet_runs``.
+    omega_range : (float, float)
+        Range of the initial spins (units of n), inside the map.
+    stage : int, optional
+        Orbits per stage (default: one stage).
+    timing : dict, optional
+        Filled with ``task_seconds`` (the compute of every walk and stage, in whichever
+        run it was done), ``resumed`` (walk-stages read from checkpoints), ``stages``.
+
+    Returns
+    -------
+    list of QuietRuns
+        In walk order.
+    """
+    from .run.ensemble import run_tasks
+    table = check_map(table)
+    n_walks = check_n_orbits(n_walks, "n_walks", 1)
+    n_orbits = check_n_orbits(n_orbits, "n_orbits", 1)
+    master_seed = check_n_orbits(master_seed, "master_seed", 0)
+    stage = n_orbits if stage is None else check_n_orbits(stage, "stage", 1)
+    chunk = check_n_orbits(chunk, "chunk", 1)
+    detector = _check_detector(detector)
+    lo, hi = (check_finite("omega_range[0]", omega_range[0]),
+              check_finite("omega_range[1]", omega_range[1]))
+    if not (table.omega_min <= lo <= hi <= table.omega_max):
+        raise ValueError(f"omega_range {omega_range} must lie inside the map "
+                         f"[{table.omega_min}, {table.omega_max}] n")
+    q = [check_n_orbits(x, "quiets", 1) for x in np.atleast_1d(quiets)]
+    edges = None if occupancy_edges is None else [float(x) for x in occupancy_edges]
+    th0, w0 = initial_states(master_seed, range(n_walks), (lo, hi))
+    job = {**table.ensemble_key(), "quiet": True, "seed": master_seed,
+           "detector": detector.key(), "quiets": q, "per_decade": per_decade,
+           "n_decades": n_decades, "edges": edges, "omega_range": [lo, hi], "stage": stage}
+    states = [None] * n_walks
+    tm_all = {"task_seconds": 0.0, "resumed": 0, "stages": 0}
+    upto = 0
+    while upto < n_orbits:
+        upto = min(upto + stage, n_orbits)
+        tasks = [(table, float(th0[i]), float(w0[i]), upto, detector, q, per_decade, n_decades,
+                  edges, chunk, states[i]) for i in range(n_walks)]
+        tm = {}
+        states = run_tasks(quiet_task, tasks, executor=executor, n_workers=n_workers,
+                           checkpoint_dir=checkpoint_dir,
+                           job_key=None if checkpoint_dir is None else {**job, "upto": upto},
+                           batch_size=1, desc=f"{n_walks} {table.kind} walks to {upto:.3g} orbits",
+                           progress=progress, timing=tm)
+        tm_all["task_seconds"] += tm["task_seconds"]
+        tm_all["resumed"] += tm["resumed"]
+        tm_all["stages"] += 1
+    if timing is not None:
+        timing.update(tm_all)
+    return states
+

@@ -18,7 +18,8 @@ from hy51lib.fastmap import CaptureDetector
 
 TABLE_CODE = """
 import numpy as np
-from hy51lib.tables import Band, GridSpec, Table
+from hy51lib.maps.bspline import Table
+from hy51lib.maps.grid import Band, GridSpec
 
 def make_table():
     spec = GridSpec((Band(0.0, 60.0, 0.5, 16), Band(50.0, 200.0, 1.0, 12)))

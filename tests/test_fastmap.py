@@ -1,11 +1,14 @@
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from hy51lib import HY51, classify, fastmap, planar, tables
+from hy51lib import HY51, classify, fastmap, planar
+from hy51lib.maps import bspline, diagnostics
 from hy51lib.fastmap import CaptureDetector, capture_update
-from hy51lib.tables import Band, GridSpec, Table
+from hy51lib.maps.bspline import Table
+from hy51lib.maps.grid import Band, GridSpec
 
 
 synthetic = Table.from_function
@@ -152,9 +155,9 @@ def test_last_states_are_replayed_exactly_at_every_snapshot_phase(table, n):
     assert np.all(np.abs(turns - math.pi * (om[-(m + 1):-1] + om[-m:])) < 1.0)
 
 
-def test_eval_copy_in_the_kernel_matches_tables(table):
-    """fastmap carries a copy of tables.eval_packed: they must agree bit for bit,
-    including inside the blend zone of two bands."""
+def test_one_step_is_the_tables_evaluation(table):
+    """The walker's step is the table's evaluation (``core.bspline.eval_packed``), bit for
+    bit, including inside the blend zone of two bands."""
     rng = np.random.default_rng(5)
     w = np.concatenate([rng.uniform(10, 190, 300), rng.uniform(50, 60, 300)])
     th = rng.uniform(0, math.pi, w.size)
@@ -169,11 +172,14 @@ def test_eval_copy_in_the_kernel_matches_tables(table):
 @pytest.fixture(scope="module")
 def maps(table):
     """The same synthetic dynamics as each kind of fast map: the B-spline table, the
-    area-preserving map fitted to it (seam 60 n) and a published-style FITPACK table."""
-    from hy51lib import published, symplectic
+    area-preserving map fitted to it (seam 60 n) and a published-style FITPACK table;
+    and the equation of motion of 2006 HY51 on the same domain (other dynamics: the
+    walker's protocol is what is tested)."""
+    from hy51lib.maps import ode, published, symplectic
     g = published.PublishedGrid(0.0, 200.0, 401, 33)
     return {"bspline": table, "symplectic": symplectic.build(table, seam=60.0),
-            "published": published.PublishedTable.from_function(g, kicks)}
+            "published": published.PublishedTable.from_function(g, kicks),
+            "ode": ode.OdeMap(HY51, 1e-10, (0.0, 200.0))}
 
 
 @pytest.mark.parametrize("kind", fastmap.KINDS)
@@ -211,16 +217,17 @@ def test_kinds_differ_where_their_maps_do(maps):
     """Above the seam the symplectic map is its own map (not the table's), below it is
     the table's, bit for bit; the published interpolant differs from both."""
     t, s = maps["bspline"], maps["symplectic"]
-    run = {k: fastmap.iterate(maps[k], 0.4, 120.0, 200)[1] for k in maps}
+    run = {k: fastmap.iterate(maps[k], 0.4, 120.0, 200)[1] for k in maps if k != "ode"}
     assert not np.array_equal(run["bspline"], run["symplectic"])
     assert not np.array_equal(run["bspline"], run["published"])
     low = [fastmap.iterate(m, 0.4, 20.0, 50)[1] for m in (t, s)]
     np.testing.assert_array_equal(low[0][:10], low[1][:10])
 
 
-def test_load_or_build_kind_is_validated():
+def test_load_kind_is_validated():
+    from hy51lib import maps
     with pytest.raises(ValueError, match="kind"):
-        tables.load_or_build(HY51, "ci", kind="cubic")
+        maps.load("cubic", HY51, "ci")
     with pytest.raises(ValueError, match="fast map of kind"):
         fastmap.walk_many(object(), [0.0], [1.0], 10)
 
@@ -243,7 +250,7 @@ def test_inputs_are_validated(table):
 @pytest.fixture(scope="module")
 def table964(tmp_path_factory):
     spec = GridSpec((Band(958.0, 970.0, 0.25, 16),), rtol=1e-12, atol=1e-12)
-    return tables.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path_factory.mktemp("t"),
+    return bspline.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path_factory.mktemp("t"),
                                 progress=False, verbose=False)
 
 
@@ -276,9 +283,9 @@ def test_area_preservation_of_the_tabulated_map(table964):
     std = synthetic(spec, lambda W, P: (0.3 * np.sin(2 * P) + 0 * W, 0 * W))   # standard-map form
     rng = np.random.default_rng(4)
     w, ph = rng.uniform(2, 18, 200), rng.uniform(0, math.pi, 200)
-    assert np.max(np.abs(tables.map_jacobian_det(std, w, ph) - 1)) < 1e-4
+    assert np.max(np.abs(diagnostics.map_jacobian_det(std, w, ph) - 1)) < 1e-4
     w, ph = rng.uniform(959, 969, 200), rng.uniform(0, math.pi, 200)
-    d = tables.map_jacobian_det(table964, w, ph) - 1
+    d = diagnostics.map_jacobian_det(table964, w, ph) - 1
     assert np.sqrt(np.mean(d ** 2)) < 1e-3
 
 
@@ -326,6 +333,54 @@ def test_quiet_runs_stop_at_the_table_edge_and_validate(table):
             fastmap.quiet_runs(table, 0.1, 50.0, 10, **kw)
     with pytest.raises(ValueError, match="omega0"):
         fastmap.quiet_runs(table, 0.1, 500.0, 10)
+
+
+def test_quiet_runs_continue_in_stages_as_one_walk(table):
+    """A walk continued from its own result (``start=``) is the walk run at once, whatever
+    the stages and chunks: every field, the detector's state and the occupancy included;
+    the occupancy counts every state after the first, and sign changes of ω are counted
+    (a map that drifts from +1 n down through 0 crosses exactly once)."""
+    det = CaptureDetector()
+    kw = dict(quiets=(50, 500, 5000), occupancy_edges=np.linspace(0.0, 200.0, 41))
+    once = fastmap.quiet_runs(table, 0.3, 150.0, 30_000, det, chunk=7_000, **kw)
+    st = fastmap.quiet_runs(table, 0.3, 150.0, 9_999, det, chunk=1_000, **kw)
+    st = fastmap.quiet_runs(table, 0, 0, 20_000, det, chunk=4_096, start=st)
+    st = fastmap.quiet_runs(table, 0, 0, 30_000, det, chunk=30_000, start=st)
+    a, b = dataclasses.asdict(once), dataclasses.asdict(st)
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
+    assert once.occupancy.sum() == once.n_orbits == 30_000
+    assert once.omega_min <= once.omega <= once.omega_max
+    down = synthetic(GridSpec((Band(-20.0, 20.0, 1.0, 8),)), lambda W, P: (-0.25 + 0 * W, 0 * W))
+    q = fastmap.quiet_runs(down, 0.0, 1.0, 60, det, chunk=16)
+    assert q.zero_crossings == 1 and q.omega < 0 < q.omega_max
+    with pytest.raises(ValueError, match="n_orbits"):
+        fastmap.quiet_runs(table, 0, 0, 10, det, start=once)
+
+
+def test_quiet_ensemble_is_stage_and_worker_independent(table, tmp_path):
+    """Walks advanced in stages on 2 threads, checkpointed, equal the walks run at once
+    on one; they start where ``run_ensemble``'s trials do; a rerun reads every
+    walk-stage back from its checkpoints."""
+    kw = dict(detector=CaptureDetector(), quiets=(100, 1000), omega_range=(20.0, 180.0),
+              occupancy_edges=np.linspace(0.0, 200.0, 11), progress=False)
+    once = fastmap.run_quiet_ensemble(table, 5, 6_000, 3, n_workers=1, **kw)
+    tm = {}
+    staged = fastmap.run_quiet_ensemble(table, 5, 6_000, 3, n_workers=2, stage=2_500,
+                                        chunk=999, checkpoint_dir=tmp_path, timing=tm, **kw)
+    assert tm["stages"] == 3 and tm["resumed"] == 0
+    for a, b in zip(once, staged):
+        for k, v in dataclasses.asdict(a).items():
+            assert np.array_equal(v, getattr(b, k)), k
+    e = fastmap.run_ensemble(table, 5, 10, 3, omega_range=(20.0, 180.0), progress=False,
+                             keep=4, detector=CaptureDetector(quiet_orbits=10**9))
+    first = [fastmap.iterate(table, r["theta0"], r["omega0"], 6_000, stride=6_000)[1][-1]
+             for r in e]
+    assert [q.omega for q in once] == first
+    again = {}
+    fastmap.run_quiet_ensemble(table, 5, 6_000, 3, n_workers=2, stage=2_500, chunk=999,
+                               checkpoint_dir=tmp_path, timing=again, **kw)
+    assert again["resumed"] == 15
 
 
 def test_log_bin_edges():

@@ -96,7 +96,7 @@ def test_core_imports_only_core(path):
 
 def test_rank_assignment():
     assert rank("hy51lib.core.taylor") < rank("hy51lib.body") < rank("hy51lib.run.store")
-    assert rank("hy51lib.run.store") < rank("hy51lib.tables") < rank("hy51lib.studies.captures")
+    assert rank("hy51lib.run.store") < rank("hy51lib.maps.bspline") < rank("hy51lib.studies.captures")
     assert rank("hy51lib.studies.captures") < rank("hy51lib.publish.report")
 
 

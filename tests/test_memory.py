@@ -7,7 +7,8 @@ import pytest
 
 from hy51lib import HY51, fastmap
 from hy51lib._memory import HUGE_PAGE, on_huge_pages
-from hy51lib.tables import Band, GridSpec, Table
+from hy51lib.maps.bspline import Table
+from hy51lib.maps.grid import Band, GridSpec
 
 THP = hasattr(mmap, "MADV_HUGEPAGE")
 

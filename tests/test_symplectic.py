@@ -4,10 +4,12 @@ import os
 import numpy as np
 import pytest
 
-from hy51lib import HY51, fastmap, planar, symplectic, tables
-from hy51lib.core import genfunc
+from hy51lib import HY51, fastmap, planar
+from hy51lib.maps import bspline, diagnostics, symplectic
+from hy51lib.core import symplectic as core_sym
 from hy51lib.fastmap import CaptureDetector
-from hy51lib.tables import Band, GridSpec, Table
+from hy51lib.maps.bspline import Table
+from hy51lib.maps.grid import Band, GridSpec
 
 synthetic = Table.from_function
 
@@ -81,17 +83,17 @@ def fd_jacobian(m, w, ph, h):
 
 def test_quintic_and_cubic_weights():
     for t in (0.0, 0.3, 0.77, 0.999):
-        q = genfunc.gf_quintic(t)
+        q = core_sym.gf_quintic(t)
         assert sum(q[:6]) == pytest.approx(1.0, abs=1e-15)
         assert sum(q[6:12]) == pytest.approx(0.0, abs=1e-14)
         assert sum(q[12:]) == pytest.approx(0.0, abs=1e-13)
         h = 1e-6
-        qp, qm = genfunc.gf_quintic(t + h), genfunc.gf_quintic(t - h)
+        qp, qm = core_sym.gf_quintic(t + h), core_sym.gf_quintic(t - h)
         for k in range(6):
             assert (qp[k] - qm[k]) / (2 * h) == pytest.approx(q[6 + k], abs=1e-8)
             assert (qp[6 + k] - qm[6 + k]) / (2 * h) == pytest.approx(q[12 + k], abs=1e-8)
-        c = genfunc.gf_cubic(t)
-        cp, cm = genfunc.gf_cubic(t + h), genfunc.gf_cubic(t - h)
+        c = core_sym.gf_cubic(t)
+        cp, cm = core_sym.gf_cubic(t + h), core_sym.gf_cubic(t - h)
         assert sum(c[:4]) == pytest.approx(1.0, abs=1e-15)
         for k in range(4):
             assert (cp[k] - cm[k]) / (2 * h) == pytest.approx(c[4 + k], abs=1e-8)
@@ -145,7 +147,7 @@ def test_det_J_is_one(table, smap):
     det_fd = Jfd[..., 0, 0] * Jfd[..., 1, 1] - Jfd[..., 0, 1] * Jfd[..., 1, 0]
     assert np.max(np.abs(det_fd - 1.0)) < 1e-6
     # the full aphelion map (θ, w) → (θ', w') is R conjugated by shears of det 1
-    assert np.max(np.abs(tables.map_jacobian_det(table, w, ph) - 1.0)) > 10 * np.max(
+    assert np.max(np.abs(diagnostics.map_jacobian_det(table, w, ph) - 1.0)) > 10 * np.max(
         np.abs(det_fd - 1.0))
 
 
@@ -254,7 +256,7 @@ def test_bad_input(table, smap):
 @pytest.fixture(scope="module")
 def table964(tmp_path_factory):
     spec = GridSpec((Band(954.0, 974.0, 0.25, 16),), rtol=1e-12, atol=1e-12)
-    return tables.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path_factory.mktemp("t"),
+    return bspline.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path_factory.mktemp("t"),
                                 progress=False, verbose=False)
 
 
@@ -262,7 +264,7 @@ def test_accuracy_against_direct_integration(table964):
     """dω of the symplectic map at off-grid points within 2x the B-spline table's error."""
     m = symplectic.build(table964, seam=956.0)
     w, ph = points(24, 958.0, 970.0, seed=9)
-    dw_d, dp_d = tables.direct(w, ph, HY51, n_workers=1)
+    dw_d, dp_d = diagnostics.direct(w, ph, HY51, n_workers=1)
     e_t = table964.evaluate(w, ph)[0] - dw_d
     e_s = m.evaluate(w, ph)[0] - dw_d
     rms = lambda x: float(np.sqrt(np.mean(x ** 2)))
@@ -280,10 +282,10 @@ def test_accuracy_against_direct_integration(table964):
 
 def _paper_table():
     d = os.environ.get("HY51_TABLE_CACHE")
-    path = tables.table_path("paper", cache_dir=d)
+    path = bspline.table_path("paper", cache_dir=d)
     if not path.exists():
         pytest.skip(f"paper table not cached at {path} (set HY51_TABLE_CACHE)")
-    return tables.load_or_build(mode="paper", cache_dir=path.parent, verbose=False)
+    return bspline.load_or_build(mode="paper", cache_dir=path.parent, verbose=False)
 
 
 def test_paper_accuracy_above_800n():
@@ -291,7 +293,7 @@ def test_paper_accuracy_above_800n():
     t = _paper_table()
     m = symplectic.build(t)
     w, ph = points(48, 800.0, 1090.0, seed=12)
-    dw_d, _ = tables.direct(w, ph, HY51)
+    dw_d, _ = diagnostics.direct(w, ph, HY51)
     rms = lambda x: float(np.sqrt(np.mean(x ** 2)))
     e_t = rms(t.evaluate(w, ph)[0] - dw_d)
     e_s = rms(m.evaluate(w, ph)[0] - dw_d)

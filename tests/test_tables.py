@@ -4,8 +4,10 @@ import pickle
 import numpy as np
 import pytest
 
-from hy51lib import HY51, planar, tables
-from hy51lib.tables import Band, GridSpec, Table
+from hy51lib import HY51, planar
+from hy51lib.maps import bspline, diagnostics, grid
+from hy51lib.maps.bspline import Table
+from hy51lib.maps.grid import Band, GridSpec
 
 
 synthetic = Table.from_function
@@ -38,7 +40,7 @@ def test_band_and_spec_validation():
 
 @pytest.mark.parametrize("mode", ["paper", "ci"])
 def test_mode_grids_cover_the_walk(mode):
-    g = tables.GRIDS[mode]
+    g = grid.GRIDS[mode]
     assert g.omega_min <= -2 and g.omega_max >= 1100      # the walked range (paper ≈ 12–1100 n)
     for b in g.bands:
         if mode == "paper" and b.omega_hi > 500:
@@ -129,7 +131,7 @@ def test_subsample_and_pickle():
 def test_definitions_by_direct_integration():
     """dω and δφ of the table are those of docs/physics.md, and π-periodic in φ."""
     w, phi = 964.0, 0.8
-    dw, dp = tables.direct([w, w], [phi, phi + math.pi])
+    dw, dp = diagnostics.direct([w, w], [phi, phi + math.pi])
     p = planar.kernel_params(HY51)
     th0 = phi - math.pi * w
     th1, w1, st = planar.one_orbit(th0, w, p, 1e-12, 1e-12, 10_000_000)
@@ -145,13 +147,13 @@ SMALL = GridSpec((Band(960.0, 968.0, 0.25, 16),), rtol=1e-12, atol=1e-12)
 @pytest.fixture(scope="module")
 def small_table(tmp_path_factory):
     d = tmp_path_factory.mktemp("tables")
-    return tables.load_or_build(HY51, "ci", spec=SMALL, cache_dir=d, progress=False,
+    return bspline.load_or_build(HY51, "ci", spec=SMALL, cache_dir=d, progress=False,
                                 verbose=False), d
 
 
 def test_small_table_fidelity(small_table):
     t, _ = small_table
-    f = tables.fidelity(t, n_points=200, omega_range=(960.5, 967.5), high=960.5, seed=3)
+    f = diagnostics.fidelity(t, n_points=200, omega_range=(960.5, 967.5), high=960.5, seed=3)
     # paper-mode requirement above 800 n: RMS <= 1e-4 n
     assert f["rms_high_n"] < 2e-5 and f["max_high_n"] < 1e-4
     assert f["dphi_rms_rad"] < 1e-4
@@ -159,28 +161,28 @@ def test_small_table_fidelity(small_table):
 
 def test_cache_roundtrip_corruption_and_key(small_table):
     t, d = small_table
-    path = tables.table_path(SMALL, HY51, cache_dir=d)
+    path = bspline.table_path(SMALL, HY51, cache_dir=d)
     assert path == t.path and path.exists()
-    u = tables.load_or_build(HY51, "ci", spec=SMALL, cache_dir=d, verbose=False)
+    u = bspline.load_or_build(HY51, "ci", spec=SMALL, cache_dir=d, verbose=False)
     assert u.build_seconds is None and np.array_equal(u.packed, t.packed)
     # a different body or tolerance is a different file
-    assert tables.table_path(SMALL, HY51.replace(sigma=0.19), cache_dir=d) != path
+    assert bspline.table_path(SMALL, HY51.replace(sigma=0.19), cache_dir=d) != path
     spec2 = GridSpec(SMALL.bands, rtol=1e-11, atol=1e-11)
-    assert tables.table_path(spec2, HY51, cache_dir=d) != path
+    assert bspline.table_path(spec2, HY51, cache_dir=d) != path
     # corrupt: warned and rebuilt
     raw = bytearray(path.read_bytes())
     raw[len(raw) // 2] ^= 0xFF
     path.write_bytes(bytes(raw))
     with pytest.warns(UserWarning, match="unusable"):
-        v = tables.load_or_build(HY51, "ci", spec=SMALL, cache_dir=d, progress=False,
+        v = bspline.load_or_build(HY51, "ci", spec=SMALL, cache_dir=d, progress=False,
                                  verbose=False)
     assert np.array_equal(v.packed, t.packed)
-    assert tables.load_or_build(HY51, "ci", spec=SMALL, cache_dir=d, verbose=False).build_seconds is None
+    assert bspline.load_or_build(HY51, "ci", spec=SMALL, cache_dir=d, verbose=False).build_seconds is None
 
 
 def test_interrupted_build_resumes(tmp_path, monkeypatch):
     spec = GridSpec((Band(10.0, 14.0, 0.25, 8),), rtol=1e-10, atol=1e-10)   # 17 rows
-    real = tables.row_task
+    real = bspline.row_task
     calls = {"n": 0}
 
     def flaky(task):
@@ -191,23 +193,23 @@ def test_interrupted_build_resumes(tmp_path, monkeypatch):
 
     flaky.__qualname__ = real.__qualname__          # the same job for the checkpoints
     flaky.__module__ = real.__module__
-    monkeypatch.setattr(tables, "row_task", flaky)
+    monkeypatch.setattr(bspline, "row_task", flaky)
     with pytest.raises(KeyboardInterrupt):
-        tables.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path, n_workers=1,
+        bspline.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path, n_workers=1,
                              progress=False, verbose=False)
-    assert not tables.table_path(spec, HY51, cache_dir=tmp_path).exists()
+    assert not bspline.table_path(spec, HY51, cache_dir=tmp_path).exists()
     partial = [p for p in tmp_path.iterdir() if p.name.startswith("partial-")]
     assert len(partial) == 1
     saved = len(list(partial[0].rglob("batch-*.pkl")))
     assert 1 <= saved <= 9
     calls["n"] = -10_000                             # no more failures; count the rest
 
-    t = tables.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path, n_workers=1,
+    t = bspline.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path, n_workers=1,
                              progress=False, verbose=False)
     redone = calls["n"] + 10_000
     assert redone == 17 - saved                      # saved rows are not redone
-    monkeypatch.setattr(tables, "row_task", real)
-    ref = tables.build(spec, HY51, n_workers=2, progress=False)
+    monkeypatch.setattr(bspline, "row_task", real)
+    ref = bspline.build(spec, HY51, n_workers=2, progress=False)
     assert np.array_equal(ref.values[0][0], t.values[0][0])
     assert np.array_equal(ref.values[0][1], t.values[0][1])
     assert not any(p.name.startswith("partial-") for p in tmp_path.iterdir())
@@ -224,25 +226,25 @@ def test_refined_build_reuses_rows(tmp_path, monkeypatch):
     assert spec.refine([1, 2], [2, 1]).bands[0].n_phi == 16
     with pytest.raises(ValueError, match="integers >= 1"):
         spec.refine(0)
-    coarse = tables.build(spec, HY51, n_workers=1, progress=False)
-    real = tables.row_task
+    coarse = bspline.build(spec, HY51, n_workers=1, progress=False)
+    real = bspline.row_task
     seen = []
 
     def counting(task):
         seen.append(task[0])
         return real(task)
 
-    monkeypatch.setattr(tables, "row_task", counting)
-    t = tables.load_or_build(HY51, "ci", spec=fine, cache_dir=tmp_path, n_workers=1,
+    monkeypatch.setattr(bspline, "row_task", counting)
+    t = bspline.load_or_build(HY51, "ci", spec=fine, cache_dir=tmp_path, n_workers=1,
                              progress=False, verbose=False, reuse=coarse)
     # the new rows only: odd nodes of both bands (12 + 18), none of the 13 + 19 reused
     assert len(seen) == 30 and all((w - 10.0) % 0.5 == 0.25 for w in seen)
     assert t.info["n_orbits_reused"] == coarse.spec.n_points
-    monkeypatch.setattr(tables, "row_task", real)
-    ref = tables.build(fine, HY51, n_workers=1, progress=False)
+    monkeypatch.setattr(bspline, "row_task", real)
+    ref = bspline.build(fine, HY51, n_workers=1, progress=False)
     assert t.key() == ref.key()
     for (a, b), (c, d) in zip(t.values, ref.values):
         assert np.array_equal(a, c) and np.array_equal(b, d)
     other = GridSpec(spec.bands, rtol=1e-9, atol=1e-9)
     with pytest.raises(ValueError, match="tolerances"):
-        tables.build(other.refine(2), HY51, reuse=coarse, progress=False)
+        bspline.build(other.refine(2), HY51, reuse=coarse, progress=False)

@@ -1,9 +1,15 @@
 """Numba kernels: pure functions of floats and arrays, no I/O, threads or caches.
 
 ``kepler`` (anomalies), ``dop853`` (the adaptive Runge-Kutta core, ``make_dop853(rhs)``),
-``taylor`` (the planar Taylor-series integrator), ``planar`` (the planar equation and
-its integrators), ``tangent`` (planar + tangent vectors, the GALI(2) loop), ``euler3d``
-(the 3D Euler equations), ``spline`` (B-spline weights, prefilter, packed evaluation),
-``tuplemap`` (the fast map walker and capture detector), ``track`` (island tracking),
-``_llvm`` (the prefetch intrinsic).  Modules here import only each other.
+``taylor`` and ``taylor_tangent`` (the planar Taylor-series integrator, without and with
+tangent vectors), ``planar`` (the planar equation, its integrators and the one-orbit
+sample), ``tangent`` (planar + tangent vectors, the GALI(2) loop), ``euler3d`` (the 3D
+Euler equations); the fast maps: ``walker`` (the one lane walker of every kind,
+``make_walker(step)``, and its replay), ``detector`` (the capture detector, stop
+reasons, the reduction mod π), and one step per kind, each named after its API
+partner in ``hy51lib.maps``: ``bspline`` (B-spline weights, prefilter, packed
+evaluation), ``symplectic`` (the generating function G and its Newton step),
+``published`` (FITPACK evaluation) and ``ode`` (the equation of motion, one orbit per
+step); ``track`` (island tracking), ``_llvm`` (the prefetch intrinsic).  Modules here
+import only each other.
 """

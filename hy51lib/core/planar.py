@@ -129,5 +129,20 @@ def one_orbit(theta0, w0, p, rtol, atol, max_steps):
     return out[0, 0], out[0, 1], status
 
 
+#: Step budget of one sampled orbit (far above what any orbit of the tables needs).
+MAX_STEPS_PER_SAMPLE = 20_000_000
+
+
+@njit(cache=True, nogil=True, inline="always")
+def sample(phi, w, p, rtol, atol):
+    """The one-orbit map at free perihelion phase ``phi`` (rad) and aphelion spin ``w``
+    (units of n): (dω [n], δφ [rad], status) by one direct integration from
+    θ(−T/2) = (φ − π w) mod π — the tables' samples, and the ODE map's step."""
+    th0 = phi - math.pi * w
+    th0 -= math.pi * math.floor(th0 / math.pi)      # same orientation, bounded number
+    th1, w1, st = one_orbit(th0, w, p, rtol, atol, MAX_STEPS_PER_SAMPLE)
+    return w1 - w, th1 - th0 - math.pi * (w + w1), st
+
+
 #: Largest phase of the torque, 2(theta - f), advanced in one step (rad).
 MAX_PHASE_PER_STEP = 2.0

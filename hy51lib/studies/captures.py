@@ -2,7 +2,7 @@
 
 The experiment of ``notebooks/captures.py``:
 
-1. the table of the one-orbit map (``tables.load_or_build``: bicubic B-splines of dω and
+1. the table of the one-orbit map (``maps.bspline.load_or_build``: bicubic B-splines of dω and
    δφ over a banded (ω, φ) grid) and its fidelity against fresh direct integrations;
 2. the ensemble (``run_walks``): N walks from θ0 uniform in [0, π), ω0 uniform in
    ``omega0_range``, seeded per trial, each walked until the published capture detector
@@ -35,7 +35,10 @@ from functools import partial
 
 import numpy as np
 
-from .. import HY51, classify, fastmap, planar, tables
+from .. import HY51, classify, fastmap, planar
+from ..maps import bspline, diagnostics
+from ..maps import load as load_map
+from ..maps.grid import GRIDS as TABLE_GRIDS
 from .._validate import with_defaults, check_int, check_names, check_real, check_seed
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, paths, store
@@ -110,7 +113,7 @@ BOOTSTRAP_SEED = 1        # resamples of the bootstrap intervals
 AREA_SEED = 3             # points of the area-preservation test
 AREA_RANGE = (950.0, 1090.0)   # ω range of the area-preservation test (n): the high spins
 AREA_POINTS = 4000
-HIGH_N = 800.0            # ``tables.fidelity``: the "high spin" part of the test (n), or
+HIGH_N = 800.0            # ``maps.diagnostics.fidelity``: the "high spin" part of the test (n), or
                           # the whole range when it starts above this
 
 
@@ -196,7 +199,7 @@ def validate(params) -> dict:
     q["low_end_max_n"] = check_real("low_end_max_n", p["low_end_max_n"], 0.0)
     q["classify_theta_concentration"] = check_real(
         "classify_theta_concentration", p["classify_theta_concentration"], 0.0, 1.0)
-    grid = tables.GRIDS[q["mode"]]
+    grid = TABLE_GRIDS[q["mode"]]
     q["omega0_range"] = _check_range("omega0_range", p["omega0_range"],
                                      grid.omega_min, grid.omega_max)
     q["fidelity_range"] = _check_range("fidelity_range", p["fidelity_range"],
@@ -218,7 +221,7 @@ def validate(params) -> dict:
 # ----------------------------------------------------------------------------- the table
 
 def load_table(body, mode, n_workers):
-    """The mode's table (``tables.GRIDS[mode]``), from the cache or built.
+    """The mode's table (``maps.grid.GRIDS[mode]``), from the cache or built.
 
     Returns
     -------
@@ -226,19 +229,19 @@ def load_table(body, mode, n_workers):
         The table and the seconds it took to get it (load or build).
     """
     t0 = time.perf_counter()
-    table = tables.load_or_build(body, mode, n_workers=n_workers)
+    table = bspline.load_or_build(body, mode, n_workers=n_workers)
     return table, time.perf_counter() - t0
 
 
 def fidelity(table, p, cache, n_workers):
     """Interpolation error of ``table`` at ``fidelity_points`` random off-grid points
     (and as many above ``HIGH_N``) against fresh direct integrations
-    (``tables.fidelity``, memoised).  Returns its dict (arrays of the sample included)."""
+    (``maps.diagnostics.fidelity``, memoised).  Returns its dict (arrays of the sample included)."""
     key = dict(kind="fidelity", table=table.key(), n=p["fidelity_points"],
                range=p["fidelity_range"], seed=FIDELITY_SEED)
     high = max(HIGH_N, p["fidelity_range"][0])     # a function of the range: not in the key
     return store.memo(cache, "captures-fidelity", key,
-                      lambda: tables.fidelity(table, p["fidelity_points"],
+                      lambda: diagnostics.fidelity(table, p["fidelity_points"],
                                               tuple(p["fidelity_range"]), high=high,
                                               seed=FIDELITY_SEED, n_workers=n_workers))
 
@@ -262,27 +265,9 @@ def impulse_surface(table, n_omega=700, n_phi=181, profiles=(14.0, 50.0, 200.0, 
 
 
 def area_error(table, omega_range=AREA_RANGE, phi_margin=0.0):
-    """RMS and mean of det J − 1 of a fast map's one-orbit map at ``AREA_POINTS`` random
-    points of ``omega_range`` × [0, π) (the exact map has det J = 1; dimensionless).
-
-    ``omega_range`` is cut to the table's range (minus the derivative step) when the
-    table does not cover it (small test tables); (None, None) if nothing is left.
-    ``phi_margin`` > 0 moves the phases into [margin, π − margin] (a map that is not
-    periodic in φ, like the published one, has no derivative across φ = 0 ≡ π)."""
-    lo = max(omega_range[0], table.omega_min + 1e-3)
-    hi = min(omega_range[1], table.omega_max - 1e-3)
-    if not hi > lo:
-        return None, None
-    rng = np.random.default_rng(AREA_SEED)
-    wa = rng.uniform(lo, hi, AREA_POINTS)
-    pa = rng.uniform(0.0, math.pi, wa.size)
-    if phi_margin > 0:
-        pa = np.clip(pa, phi_margin, math.pi - phi_margin)
-    d = tables.map_jacobian_det(table, wa, pa) - 1.0
-    d = d[np.isfinite(d)]   # the area-preserving map is undefined where its step fails
-    if not d.size:
-        return None, None
-    return float(np.sqrt(np.mean(d ** 2))), float(np.mean(d))
+    """``maps.diagnostics.area_error`` at the section's ``AREA_POINTS`` points drawn from
+    ``AREA_SEED``: (RMS, mean) of det J − 1 over ``omega_range`` × [0, π)."""
+    return diagnostics.area_error(table, omega_range, AREA_POINTS, AREA_SEED, phi_margin)
 
 
 # ----------------------------------------------------------------------------- the walks
@@ -745,7 +730,7 @@ def convergence_study(table, walks, fid, p, cache, n_workers):
     seconds = 0.0
     for ko, kp in p["convergence_levels"]:
         sub = table.subsample(ko, kp)
-        f = tables.fidelity(sub, reference=fid)
+        f = diagnostics.fidelity(sub, reference=fid)
         e = run_walks(sub, nc, orbits, p, cache, n_workers, name="captures-convergence")
         seconds += float(e["seconds"])
         rms_a, mean_a = area_error(sub)
@@ -866,7 +851,7 @@ def other_maps(table, body, p, cache, n_workers, maps=None):
 
     Parameters
     ----------
-    table : tables.Table
+    table : maps.bspline.Table
         The main (B-spline) table; the area-preserving map is fitted to it.
     maps : dict, optional
         ``{kind: map}`` to use instead of building them (tests).
@@ -879,7 +864,7 @@ def other_maps(table, body, p, cache, n_workers, maps=None):
         (``permanence``), ``example`` that map's walk for Fig. 1
         (``example_walk``), the regular states (n) and their q those of Fig. 2.
     """
-    from .. import symplectic
+    from ..maps import symplectic
     out = {}
     for kind in p["map_kinds"]:
         if maps is not None and kind in maps:
@@ -887,7 +872,7 @@ def other_maps(table, body, p, cache, n_workers, maps=None):
         elif kind == "symplectic":
             m = symplectic.build(table)
         else:
-            m = tables.load_or_build(body, p["mode"], kind=kind, n_workers=n_workers)
+            m = load_map(kind, body, p["mode"], n_workers=n_workers)
         n, orbits = p[f"{kind}_trials"], p[f"{kind}_max_orbits"]
         w = run_walks(m, n, orbits, p, cache, n_workers, name=f"captures-{kind}")
         rows = census(w, p["classify_theta_concentration"], p["low_end_max_n"])
@@ -935,7 +920,7 @@ def refine(table, fid, walks, others, p, cache, n_workers):
     ensemble and the area-preserving map's (its rows of the grid ``table``)."""
     from . import refinement
     reuse = {("table", "bspline"): (walks, p["max_orbits"])}
-    seam = 800.0
+    seam = None
     if "symplectic" in others:
         reuse[("table", "symplectic")] = (others["symplectic"]["walks"],
                                           p["symplectic_max_orbits"])
@@ -1031,7 +1016,7 @@ def compute(params, *, table=None, maps=None) -> dict:
     ----------
     params : dict
         Parameters (``validate`` is applied).
-    table : hy51lib.tables.Table, optional
+    table : hy51lib.maps.bspline.Table, optional
         The map to walk instead of the mode's table (a small grid for tests, another
         grid); its body must be 2006 HY51 with the given ``sigma``.
     maps : dict, optional
@@ -1045,7 +1030,7 @@ def compute(params, *, table=None, maps=None) -> dict:
         of the ensemble, the slow end, the table's errors and timings, the example trial,
         the convergence study, timings); ``parameters``: what the JSON records of the
         run; and for the figures: ``table`` (the Table), ``detector_rate_n`` (n per
-        orbit), ``fidelity`` (``tables.fidelity``'s sample), ``impulse``
+        orbit), ``fidelity`` (``maps.diagnostics.fidelity``'s sample), ``impulse``
         (``impulse_surface``), ``census`` (per trial), ``kinds``, ``onset`` (capture
         orbit per trial, inf if none), ``regular_onset``, ``regular_states`` (n) and
         ``regular_order`` (q of each regular state), ``low_end`` (the direct
@@ -1063,8 +1048,8 @@ def compute(params, *, table=None, maps=None) -> dict:
     if table is None:
         table, table_seconds = load_table(body, mode, workers)
     else:
-        if not isinstance(table, tables.Table):
-            raise ValueError(f"table must be a hy51lib.tables.Table, got {type(table).__name__}")
+        if not isinstance(table, bspline.Table):
+            raise ValueError(f"table must be a hy51lib.maps.bspline.Table, got {type(table).__name__}")
         if table.body.key() != body.key():
             raise ValueError(f"table belongs to {table.body}, not to sigma={p['sigma']}")
         table_seconds = 0.0

@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-from .. import classify, fastmap, planar, tables
+from .. import classify, fastmap, planar
+from ..maps import bspline
 from .._validate import with_defaults, check_int, check_real
 from ..body import HY51
 from ..run.paths import check_mode
@@ -50,9 +51,9 @@ def body_of(params):
 def cached_table(params):
     """The fast-map table of this body and mode if it is already cached, else None."""
     body = body_of(params)
-    if not tables.table_path(params["mode"], body).exists():
+    if not bspline.table_path(params["mode"], body).exists():
         return None
-    return tables.load_or_build(body, params["mode"], progress=False, verbose=False)
+    return bspline.load_or_build(body, params["mode"], progress=False, verbose=False)
 
 
 def compute(params, table=None):

@@ -13,17 +13,17 @@ for two maps on each:
     our grid with every other ω node (``Table.subsample(2, 1)``; in bands whose overlap
     would become too short, ``coarse_factors``, the step is kept);
 ``table``
-    our grid (``tables.GRIDS[mode]``);
+    our grid (``maps.grid.GRIDS[mode]``);
 ``fine``
     our grid with twice the ω nodes (``GridSpec.refine(2)``: only the new rows are
-    integrated, ``tables.build(reuse=)``).
+    integrated, ``maps.bspline.build(reuse=)``).
 
 φ is not refined: halving the phases of our grid changes the area error at high spin
 by 2 % and the captured fraction within its interval (the ``convergence`` rows of the
 captures study, ``k_phi = 2``), halving the ω nodes multiplies the area error by 20.
 
 The maps are the B-spline table (``"bspline"``) and the area-preserving map fitted to
-that grid's samples (``"symplectic"``, ``hy51lib.symplectic``; exact above its seam,
+that grid's samples (``"symplectic"``, ``maps.symplectic``; exact above its seam,
 800 n, the plain table below).  Each row gives the grid's errors (dω against the
 captures study's direct integrations; RMS of det J − 1 at high spin and in the bulk)
 and the statistics of its first ``n_trials`` walks cut at the orbit counts of
@@ -42,8 +42,10 @@ import math
 
 import numpy as np
 
-from .. import tables
-from ..tables import Band, GridSpec, Table
+from .. import maps
+from ..maps import bspline, diagnostics
+from ..maps.bspline import Table
+from ..maps.grid import Band, GridSpec
 from . import captures as cap
 
 __all__ = ["GRIDS", "KINDS", "CUTS", "LABELS", "published_grid_table", "coarse_factors",
@@ -66,7 +68,7 @@ def _cut_name(cut):
 
 def published_grid_table(pub):
     """Our φ-periodic B-spline ``Table`` on the nodes and samples of ``pub`` (a
-    ``published.PublishedTable``).
+    ``maps.published.PublishedTable``).
 
     The published grid includes φ = π, the same orientation as φ = 0 (integrated twice:
     the two columns agree to the integration tolerance), so the last column is dropped
@@ -100,22 +102,22 @@ def grid_tables(table, grids=GRIDS, *, published=None, mode="paper", n_workers=N
     """``{grid: Table}`` of the sequence.
 
     ``published``: the published map whose samples make the ``published`` grid (default:
-    the mode's, ``tables.load_or_build(kind="published")``); ``fine`` is loaded from the
+    the mode's, ``maps.load("published", ...)``); ``fine`` is loaded from the
     mode's cache or built there, integrating only the rows ``table`` lacks."""
     out = {}
     for g in grids:
         if g == "published":
             if published is None:
-                published = tables.load_or_build(table.body, mode, kind="published",
-                                                 n_workers=n_workers, verbose=False)
+                published = maps.load("published", table.body, mode, n_workers=n_workers,
+                                      verbose=False)
             out[g] = published_grid_table(published)
         elif g == "coarse":
             out[g] = table.subsample(coarse_factors(table.spec), 1)
         elif g == "table":
             out[g] = table
         elif g == "fine":
-            out[g] = tables.load_or_build(table.body, mode, spec=table.spec.refine(2),
-                                          reuse=table, n_workers=n_workers, verbose=False)
+            out[g] = bspline.load_or_build(table.body, mode, spec=table.spec.refine(2),
+                                           reuse=table, n_workers=n_workers, verbose=False)
         else:
             raise ValueError(f"refinement grids must be among {GRIDS}, got {g!r}")
     return out
@@ -180,7 +182,7 @@ def summary(walks, n, orbits, ran, p, n_bootstrap, seed=cap.BOOTSTRAP_SEED):
 
 
 def refinement(table, fid, p, cache, n_workers, *, reuse=None, published=None,
-               seam=800.0):
+               seam=None):
     """The refinement sequence (see the module notes).
 
     Parameters
@@ -201,7 +203,7 @@ def refinement(table, fid, p, cache, n_workers, *, reuse=None, published=None,
     published : published.PublishedTable, optional
         The map whose samples make the ``published`` grid (default: the mode's).
     seam : float
-        Seam of the area-preserving maps (units of n; ``symplectic.build``).
+        Seam of the area-preserving maps (units of n; ``maps.symplectic.build``).
 
     Returns
     -------
@@ -213,7 +215,7 @@ def refinement(table, fid, p, cache, n_workers, *, reuse=None, published=None,
         came from another stage) and ``summary``'s statistics; and the wall seconds of
         the walks run here and of the fine grid's new rows, whenever they ran (cached).
     """
-    from .. import symplectic as sym
+    from ..maps import symplectic as sym
     n = min(p["refinement_trials"], p["n_trials"])
     orbits = int(p["refinement_max_orbits"])
     tabs = grid_tables(table, p["refinement_grids"], published=published, mode=p["mode"],
@@ -228,7 +230,7 @@ def refinement(table, fid, p, cache, n_workers, *, reuse=None, published=None,
     for g in p["refinement_grids"]:
         t = tabs[g]
         for kind in KINDS:
-            m = t if kind == "bspline" else sym.build(t, seam)
+            m = t if kind == "bspline" else sym.build(t, sym.SEAM_N if seam is None else seam)
             have = (reuse or {}).get((g, kind))
             if have is not None and len(have[0]["trial"]) >= n and have[1] >= orbits:
                 w, ran, reused = have[0], int(have[1]), True
@@ -237,7 +239,7 @@ def refinement(table, fid, p, cache, n_workers, *, reuse=None, published=None,
                 name = "captures-convergence" if reused else "captures-refinement"
                 w, ran = cap.run_walks(m, n, orbits, p, cache, n_workers, name=name), orbits
                 seconds += 0.0 if reused else float(w["seconds"])
-            f = tables.fidelity(m, reference=fid)
+            f = diagnostics.fidelity(m, reference=fid)
             a_hi, _ = cap.area_error(m)
             a_bulk, _ = cap.area_error(m, cap.AREA_RANGE_BULK)
             row = {"grid": g, "label": LABELS[g], "kind": kind, "n_points": t.spec.n_points,

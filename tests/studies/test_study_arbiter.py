@@ -64,7 +64,8 @@ def test_verdicts_on_known_states():
 def _toy_case(cache):
     """A small table, three walks of which two are captured, and the arbiter's
     arguments for them (short runs, cached in ``cache``)."""
-    from hy51lib.tables import Band, GridSpec, Table
+    from hy51lib.maps.bspline import Table
+    from hy51lib.maps.grid import Band, GridSpec
     m = Table.from_function(GridSpec((Band(950.0, 980.0, 0.5, 8),)),
                             lambda W, PH: (0.01 * np.sin(2 * PH), 0.0 * W))
     walks = {"reason": np.array(["captured", "max_orbits", "captured"]),

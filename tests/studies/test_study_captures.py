@@ -7,7 +7,8 @@ import pytest
 
 from hy51lib import HY51, classify
 from hy51lib.studies import captures as study
-from hy51lib.tables import Band, GridSpec, Table, build
+from hy51lib.maps.bspline import Table, build
+from hy51lib.maps.grid import Band, GridSpec
 
 # --------------------------------------------------------------------------- validate
 
@@ -139,7 +140,7 @@ def small_table():
 def small_maps(small_table):
     """The other kinds on the same spins: the area-preserving map fitted to the table
     (seam 956 n) and a published-style table (1 n × π/12, 273 direct orbits)."""
-    from hy51lib import published, symplectic
+    from hy51lib.maps import published, symplectic
     pt = published.build(published.PublishedGrid(955.0, 975.0, 21, 13, 1e-10), HY51,
                          n_workers=2, progress=False)
     return {"symplectic": symplectic.build(small_table, seam=956.0), "published": pt}

@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from hy51lib import HY51, fastmap, planar, tables
+from hy51lib import HY51, fastmap, planar
+from hy51lib.maps import bspline, grid
 from hy51lib.studies import explore
 
 
@@ -38,8 +39,8 @@ def test_chaotic_start_and_another_body():
 
 def test_fast_map_beside_direct(tmp_path):
     # A small table of HY51 around 964 n: the map follows the direct section closely.
-    spec = tables.GridSpec((tables.Band(950.0, 980.0, 0.5, 16),), rtol=1e-10, atol=1e-10)
-    tab = tables.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path, progress=False,
+    spec = grid.GridSpec((grid.Band(950.0, 980.0, 0.5, 16),), rtol=1e-10, atol=1e-10)
+    tab = bspline.load_or_build(HY51, "ci", spec=spec, cache_dir=tmp_path, progress=False,
                                verbose=False)
     p = explore.validate({"n_orbits": 10, "mode": "ci"})
     r = explore.compute(p, table=tab)

@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from hy51lib import HY51, published
+from hy51lib import HY51
+from hy51lib.maps import grid, published
 from hy51lib.studies import captures, refinement as rf
 
 P = captures.validate({})
@@ -103,7 +104,6 @@ def test_converged_is_a_paired_comparison():
 
 
 def test_coarse_factors_keep_the_band_overlaps():
-    from hy51lib import tables
-    assert rf.coarse_factors(tables.GRIDS["paper"]) == [2, 2, 2, 2]
+    assert rf.coarse_factors(grid.GRIDS["paper"]) == [2, 2, 2, 2]
     # the CI bands overlap by 4 n: only the top band (overlap 20 n) can double its step
-    assert rf.coarse_factors(tables.GRIDS["ci"]) == [1, 1, 1, 2]
+    assert rf.coarse_factors(grid.GRIDS["ci"]) == [1, 1, 1, 2]

@@ -38,7 +38,7 @@ brackets): 3e-2 n (7e-5) at 200–470 n, 1.6e-3 n (4e-5) at 470–800 n, 2.0e-6 
 (1.5e-6) at 800–1090 n.  Exact area preservation with a 1e-3 n model error is no
 improvement on the B-spline map there, so the **default seam is 800 n**, where dω
 ≲ 1.4 n and the fit is as good as the table.  **Below the seam the map is the plain
-B-spline map** (``tables.eval_packed``), which is not area-preserving; which map a
+B-spline map** (``core.bspline.eval_packed``), which is not area-preserving; which map a
 step uses depends on the current w alone, so walks stay bit-for-bit reproducible
 across the seam.  A lower seam (≥ 200 n) is allowed.  (The other mixed type,
 K(ψ, w) of new angle and old momentum, exists from ≈ 5 n up, but fitted the same way
@@ -89,35 +89,28 @@ import math
 
 import numpy as np
 
-from ._memory import on_huge_pages
-from ._validate import check_finite
-from .core.tuplemap import KERNEL_VERSION as _WALK_KERNEL
-from .core.tuplemap import REASONS as _WALK_REASONS
-from .core.tuplemap import phi_of, reduce_theta, reduce_thetas, theta_of
-from .tables import HEADER, Table
-from .core.genfunc import (HEADER_G, NEWTON_MAXIT, NEWTON_TOL, REASON_NEWTON, gf_assemble,
-                           gf_chol_solve, gf_eval_many, gf_gall_many, gf_gband_many_k,
-                           gf_penalty, gf_replay, gf_run_lanes, gf_step)
+from .._memory import on_huge_pages
+from .._validate import check_finite
+from ..core.detector import REASONS as _WALK_REASONS
+from ..core.detector import phi_of
+from ..core.symplectic import (HEADER_G, NEWTON_MAXIT, NEWTON_TOL, REASON_NEWTON, gf_assemble,
+                               gf_chol_solve, gf_eval_many, gf_gall_many, gf_gband_many_k,
+                               gf_penalty, gf_replay, gf_seed, gf_step, gf_walk)
+from .base import FastMap, reduce_theta, theta_of
+from .bspline import KERNEL_VERSION as _WALK_KERNEL
+from .bspline import Table
 
-__all__ = ["SymplecticMap", "build", "step", "REASONS", "REASON_NEWTON", "KERNEL_VERSION", "NEWTON_TOL",
-           "NEWTON_MAXIT", "HEADER_G"]
+__all__ = ["SymplecticMap", "build", "step", "REASONS", "REASON_NEWTON", "KERNEL_VERSION",
+           "NEWTON_TOL", "NEWTON_MAXIT", "HEADER_G", "SEAM_N"]
 
 
 #: Bumped whenever a change can alter walks.
 KERNEL_VERSION = 1
 REASONS = {**_WALK_REASONS, REASON_NEWTON: "newton_failed"}
 
-
-assert HEADER == 16         # gf_seed_dw walks the table's headers with this stride
-
-
-# ----------------------------------------------------------------------------- weights
-
-
-# ----------------------------------------------------------------------------- G
-
-
-# ----------------------------------------------------------------------------- fit
+#: The default seam (units of n): the spin from which on steps are area-preserving
+#: (module notes, "Accuracy, and the seam").
+SEAM_N = 800.0
 
 
 def _samples(table, seam):
@@ -148,7 +141,7 @@ def _fit_band(P, ph, dw, dp, p_lo, step, n_cells, nphi, wq, lam, ridge):
     return c - c.mean()
 
 
-class SymplecticMap:
+class SymplecticMap(FastMap):
     """The exactly area-preserving one-orbit map above ``seam`` (see the module notes),
     the plain table below.  Build with ``build`` / ``SymplecticMap.from_table``.
 
@@ -180,7 +173,7 @@ class SymplecticMap:
         self.spec = table.spec
 
     @classmethod
-    def from_table(cls, table, seam=800.0, *, margin=25.0, lam=1e-4, ridge=1e-12,
+    def from_table(cls, table, seam=SEAM_N, *, margin=25.0, lam=1e-4, ridge=1e-12,
                    weight_dphi=1.0, min_D=0.02):
         """Fit G to the table's samples above ``seam`` (no new integration).
 
@@ -295,8 +288,8 @@ class SymplecticMap:
     # ------------------------------------------------------------------ evaluation
     @property
     def kernel_args(self):
-        """(tab, gp, seam, wmin, wmax) for the jitted kernels."""
-        return self.table.packed, self.packed, self.seam, self.omega_min, self.omega_max
+        """(tab, itab, gp, seam): what the walker's step reads (``core.symplectic``)."""
+        return self.table.packed, self.table.ipacked, self.packed, self.seam
 
     def gradients(self, phi, P):
         """(n, 6) array G, G_φ, G_P, G_φφ, G_φP, G_PP at (φ mod π, P = w') (NaN outside)."""
@@ -321,8 +314,8 @@ class SymplecticMap:
         dw, dp = np.empty(ws.size), np.empty(ws.size)
         st = np.empty(ws.size, dtype=np.int64)
         its = np.empty(ws.size, dtype=np.int64)
-        tab, gp, seam, wmin, wmax = self.kernel_args
-        gf_eval_many(tab, gp, seam, NEWTON_TOL, NEWTON_MAXIT, wmin, wmax, ws, ps, dw, dp, st, its)
+        gf_eval_many(*self.kernel_args, NEWTON_TOL, NEWTON_MAXIT, self.omega_min, self.omega_max,
+                     ws, ps, dw, dp, st, its)
         if shape == ():
             out = (float(dw[0]), float(dp[0]))
             return out + (int(st[0]), int(its[0])) if return_status else out
@@ -347,40 +340,19 @@ class SymplecticMap:
         det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
         return J, det
 
-    # -- the fast-map protocol (``fastmap.iterate`` / ``walk_many`` / ``run_ensemble``) --
+    # -- the fast-map protocol (``maps.base.FastMap``) --
     kind = "symplectic"
     reasons = REASONS
-
-    def walk_kernel(self, theta0, omega0, max_orbits, band, rate, quiet, lanes, keep, snap,
-                    out_i, out_f):
-        """Run ``core.genfunc.gf_run_lanes`` on validated arrays."""
-        tab, gp, seam, wmin, wmax = self.kernel_args
-        empty = np.empty(0)
-        gf_run_lanes(tab, gp, seam, wmin, wmax, reduce_thetas(theta0), omega0, max_orbits,
-                     band, rate, quiet, lanes, keep, snap, out_i, out_f, 0, 1, empty, empty)
-
-    def record_kernel(self, theta0, omega0, n_orbits, start, stride, rec_ph, rec_w):
-        """States ``start + j·stride`` of one walk (the walkers' loop, detector off):
-        (recorded, orbits run, reason code)."""
-        tab, gp, seam, wmin, wmax = self.kernel_args
-        snap = np.zeros((1, 3))
-        out_i = np.zeros((1, 3), dtype=np.int64)
-        out_f = np.zeros((1, 4))
-        m = gf_run_lanes(tab, gp, seam, wmin, wmax, reduce_thetas([theta0]), np.array([omega0]),
-                         n_orbits, np.inf, 0.0, n_orbits + 1, 1, n_orbits + 1, snap, out_i,
-                         out_f, start, stride, rec_ph, rec_w)
-        return m, int(out_i[0, 0]), int(out_i[0, 1])
-
-    def replay_kernel(self, phi, w, n, ring_ph, ring_w, ring_dth):
-        tab, gp, seam, _, _ = self.kernel_args
-        return gf_replay(tab, gp, seam, phi, w, n, ring_ph, ring_w, ring_dth)
+    walker = staticmethod(gf_walk)
+    replayer = staticmethod(gf_replay)
 
     def ensemble_key(self):
         return {"kind": "symplectic.run_ensemble", "kernel": KERNEL_VERSION, "map": self.key(),
                 "fastmap_kernel": _WALK_KERNEL}
 
     def key(self):
-        from .run.store import stable_hash
+        from ..run.store import stable_hash
+        # "hy51lib.symplectic": the kind's fixed name in every cache key of its results
         return {"kind": "hy51lib.symplectic", "kernel": KERNEL_VERSION,
                 "table": self.table.key(), "seam": self.seam,
                 "coef": stable_hash([self.packed])}
@@ -397,7 +369,7 @@ def _gband_many(gp, h, Ps, phis):
     return out
 
 
-def build(table, seam=800.0, **kw):
+def build(table, seam=SEAM_N, **kw):
     """``SymplecticMap.from_table(table, seam, **kw)``."""
     return SymplecticMap.from_table(table, seam, **kw)
 
@@ -406,9 +378,6 @@ def _check_map(smap):
     if not isinstance(smap, SymplecticMap):
         raise ValueError(f"expected a SymplecticMap, got {type(smap).__name__}")
     return smap
-
-
-# ----------------------------------------------------------------------------- walker
 
 
 def step(smap, theta, omega):
@@ -421,8 +390,9 @@ def step(smap, theta, omega):
     if not smap.omega_min <= omega <= smap.omega_max:
         raise ValueError(f"omega = {omega} n is outside the table "
                          f"[{smap.omega_min}, {smap.omega_max}] n")
-    tab, gp, seam, _, _ = smap.kernel_args
-    ph1, w1, _, st = gf_step(tab, gp, seam, phi_of(reduce_theta(theta), omega), omega)
+    args = smap.kernel_args
+    ph = phi_of(reduce_theta(theta), omega)
+    ph1, w1, _, st = gf_step(args, ph, omega, gf_seed(args, ph, omega))
     if st != 0:
         raise ValueError(f"the step from ({theta}, {omega}) failed: {REASONS[st]}")
     return float(theta_of(ph1, w1)), float(w1)

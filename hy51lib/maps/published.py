@@ -76,27 +76,28 @@ average: 0.02 ms at 0 n, 3.5 ms at −1000 n).
 """
 from __future__ import annotations
 
+import json
 import math
 import time
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from . import planar
-from ._memory import on_huge_pages
-from ._validate import check_body, check_finite, check_n_orbits, check_tol
-from .body import HY51
-from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
-from .core.fitpack import (fitpack_record, fitpack_replay, fitpack_run_lanes, reciprocals,
-                           spline_eval, spline_many)
-from .core.tuplemap import REASON_LEFT_TABLE, REASON_MAX_ORBITS, REASONS
-from .run.paths import relative
-from .run.store import load_npz, save_npz, stable_hash
+from .. import planar
+from .._memory import on_huge_pages
+from .._validate import check_body, check_finite, check_n_orbits, check_tol
+from ..body import HY51
+from ..core.detector import phis_of
+from ..core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
+from ..core.published import (fitpack_replay, fitpack_walk, reciprocals, spline_eval,
+                              spline_many)
+from ..run.store import load_npz, save_npz, stable_hash
+from . import cache
+from .base import FastMap
 
 __all__ = ["PublishedGrid", "PUBLISHED", "GRIDS", "PublishedTable", "build", "load_or_build",
-           "spline_eval", "FORMAT_VERSION", "KERNEL_VERSION"]
+           "table_path", "spline_eval", "FORMAT_VERSION", "KERNEL_VERSION"]
 
 #: Bumped whenever the meaning or layout of a stored published table changes.
 FORMAT_VERSION = 1
@@ -104,7 +105,6 @@ FORMAT_VERSION = 1
 KERNEL_VERSION = 1
 
 _MAX_STEPS = 20_000_000
-_INV_PI = 1.0 / math.pi
 
 
 # ----------------------------------------------------------------------------- grid
@@ -178,7 +178,7 @@ def _row_task(task):
 
     ``task`` = (w, phis, p, rtol).  Returns two arrays of shape (n_phi,).
     """
-    from .core.spline import direct_many
+    from ..core.bspline import direct_many
     w, phis, p, rtol = task
     dw = np.empty(phis.size)
     dp = np.empty(phis.size)
@@ -190,6 +190,7 @@ def _row_task(task):
 
 
 def _key(grid, body):
+    # "hy51lib.published": the kind's fixed name in every cache key of its results
     return {"kind": "hy51lib.published", "format": FORMAT_VERSION, "body": body.key(),
             "grid": grid.key(), "integrator": INTEGRATOR_VERSION, "method": "taylor"}
 
@@ -212,7 +213,7 @@ def build(grid=PUBLISHED, body=HY51, *, n_workers=None, executor=None, checkpoin
     -------
     PublishedTable
     """
-    from .run.ensemble import default_workers, run_tasks
+    from ..run.ensemble import default_workers, run_tasks
     if not isinstance(grid, PublishedGrid):
         raise ValueError(f"grid must be a PublishedGrid, got {type(grid).__name__}")
     body = check_body(body)
@@ -241,9 +242,28 @@ def build(grid=PUBLISHED, body=HY51, *, n_workers=None, executor=None, checkpoin
 def table_path(grid=PUBLISHED, body=HY51, cache_dir=None) -> Path:
     """The cache file of a published table (``.cache/paper/published/`` by default)."""
     if cache_dir is None:
-        from .run.paths import cache_folder
+        from ..run.paths import cache_folder
         cache_dir = cache_folder("paper", "published")
-    return Path(cache_dir) / f"published-{stable_hash(_key(grid, body))}.npz"
+    return cache.table_file(cache_dir, "published", _key(grid, body))
+
+
+def _read(path):
+    """(PublishedTable, the key stored with it) of a cache file."""
+    from ..body import Body
+    data = load_npz(path)
+    meta = json.loads(str(data["meta"]))
+    key = meta["key"]
+    # files written before the grid and body were stored name them in their key only
+    grid = PublishedGrid(**meta.get("grid", key["grid"]))
+    body = Body.from_dict(meta.get("body", key["body"]))
+    return (PublishedTable(grid, body, data["dw"], data["dphi"], info=meta["info"], path=path),
+            key)
+
+
+def _write(t, path):
+    save_npz(path, dw=t.dw, dphi=t.dphi,
+             meta=np.array(json.dumps({"key": _key(t.grid, t.body), "grid": t.grid.key(),
+                                       "body": t.body.as_dict(), "info": t.info})))
 
 
 def load_or_build(grid=PUBLISHED, body=HY51, *, cache_dir=None, n_workers=None,
@@ -251,46 +271,28 @@ def load_or_build(grid=PUBLISHED, body=HY51, *, cache_dir=None, n_workers=None,
     """The published table from the cache, or built by direct integration and cached.
 
     The file is named by a hash of the grid, body, integrator version and format, and
-    verified by its checksum on load (an unusable file is rebuilt with a warning).
+    verified by its checksum on load (an unusable file is rebuilt with a warning;
+    ``maps.cache``).
 
     Returns
     -------
     PublishedTable
     """
-    import json
-    import shutil
     if not isinstance(grid, PublishedGrid):
         raise ValueError(f"grid must be a PublishedGrid, got {type(grid).__name__}")
     body = check_body(body)
-    path = table_path(grid, body, cache_dir)
-    if path.exists():
-        try:
-            data = load_npz(path)
-            meta = json.loads(str(data["meta"]))
-            if meta["key"] != json.loads(json.dumps(_key(grid, body))):
-                raise ValueError("stored key differs from the requested one")
-            if verbose:
-                print(f"[published] loaded {relative(path)}")
-            return PublishedTable(grid, body, data["dw"], data["dphi"], info=meta["info"],
-                                  path=path)
-        except Exception as exc:  # corrupt, truncated or foreign: rebuild
-            warnings.warn(f"published table cache {path} unusable ({exc}); rebuilding")
-            path.unlink(missing_ok=True)
-    ck = path.parent / f"partial-{path.stem}"
-    if verbose:
-        print(f"[published] building {grid.n_points} orbits -> {relative(path)}")
-    t = build(grid, body, n_workers=n_workers, executor=executor, checkpoint_dir=ck,
-              progress=progress)
-    save_npz(path, dw=t.dw, dphi=t.dphi,
-             meta=np.array(json.dumps({"key": _key(grid, body), "info": t.info})))
-    shutil.rmtree(ck, ignore_errors=True)
-    t.path = path
+    t = cache.load_or_build(
+        table_path(grid, body, cache_dir), _key(grid, body), _read,
+        lambda ck: build(grid, body, n_workers=n_workers, executor=executor, checkpoint_dir=ck,
+                         progress=progress),
+        _write, what="published", describe=f"{grid.n_points} orbits", verbose=verbose)
+    t.body = body        # the stored key is this body's; a file may lack its labels
     return t
 
 
 # ----------------------------------------------------------------------------- the table
 
-class PublishedTable:
+class PublishedTable(FastMap):
     """dω and δφ on a ``PublishedGrid``, with the published interpolant.
 
     Parameters
@@ -377,13 +379,13 @@ class PublishedTable:
 
     @property
     def kernel_args(self):
-        """(cc, tx, ty, rx, ry, nky1, 1/h_ω, 1/h_φ, ω_min, ω_max): the kernels' arguments.
+        """(cc, tx, ty, rx, ry, nky1, 1/h_ω, 1/h_φ): what the walker's step reads.
 
         ``cc`` has shape (2 (n_omega)(n_phi),): the FITPACK coefficients of dω and δφ
         interleaved (coefficient ``(i, j)`` of function ``f`` at ``2 (i nky1 + j) + f``);
         ``tx``, ``ty`` the knots, ``rx``, ``ry`` their ``reciprocals``.
         """
-        return (*self._fit()["args"], self.omega_min, self.omega_max)
+        return self._fit()["args"]
 
     def evaluate(self, omega, phi):
         """dω (units of n) and δφ (rad) of the published interpolant at (ω, φ).
@@ -418,31 +420,22 @@ class PublishedTable:
         shape = w.shape
         dw = np.empty(w.size)
         dp = np.empty(w.size)
-        spline_many(*self.kernel_args[:8], np.ascontiguousarray(w.ravel()),
+        spline_many(*self.kernel_args, np.ascontiguousarray(w.ravel()),
                      np.ascontiguousarray(ph.ravel()), dw, dp)
         if shape == ():
             return float(dw[0]), float(dp[0])
         return dw.reshape(shape), dp.reshape(shape)
 
-    # -- the fast-map protocol (``fastmap.iterate`` / ``walk_many`` / ``run_ensemble``) --
+    # -- the fast-map protocol (``maps.base.FastMap``) --
     kind = "published"
-    reasons = REASONS
+    walker = staticmethod(fitpack_walk)
+    replayer = staticmethod(fitpack_replay)
 
-    def walk_kernel(self, theta0, omega0, max_orbits, band, rate, quiet, lanes, keep, snap,
-                    out_i, out_f):
-        """Run ``core.fitpack.fitpack_run_lanes`` on validated arrays (φ0 from the raw θ0,
-        as the notebook forms ``mod(θ + ω T/2, π)``)."""
-        fitpack_run_lanes(*self.kernel_args, phi_of(theta0, omega0), omega0, max_orbits, band,
-                          rate, quiet, lanes, keep, snap, out_i, out_f)
-
-    def record_kernel(self, theta0, omega0, n_orbits, start, stride, rec_ph, rec_w):
-        """States ``start + j·stride`` of one walk: (recorded, orbits run, reason code)."""
-        m, k, left = fitpack_record(*self.kernel_args, float(phi_of(theta0, omega0)), omega0,
-                                    n_orbits, start, stride, rec_ph, rec_w)
-        return m, k, (REASON_LEFT_TABLE if left else REASON_MAX_ORBITS)
-
-    def replay_kernel(self, phi, w, n, ring_ph, ring_w, ring_dth):
-        return fitpack_replay(*self.kernel_args[:8], phi, w, n, ring_ph, ring_w, ring_dth)
+    def start_phases(self, theta0, omega0):
+        """φ0 = (θ0 + π ω0) mod π from the raw θ0, as the notebook forms
+        ``mod(θ + ω T/2, π)`` (no reduction of θ0 first)."""
+        return phis_of(np.ascontiguousarray(theta0, dtype=np.float64),
+                       np.ascontiguousarray(omega0, dtype=np.float64))
 
     def ensemble_key(self):
         return {"kind": "published.run_ensemble", "kernel": KERNEL_VERSION,
@@ -456,52 +449,21 @@ class PublishedTable:
     # Pickling: a cached table travels as its path (a worker process loads it once).
     def __reduce__(self):
         if self.path is not None and Path(self.path).exists():
-            return (_load_cached, (self.grid, self.body, str(Path(self.path).parent)))
+            return (cache.process_cached, (str(self.path), _read))
         return (PublishedTable, (self.grid, self.body, self.dw, self.dphi, self.info, None))
-
-
-_PROCESS_TABLES = {}
-
-
-def _load_cached(grid, body, cache_dir):
-    k = (stable_hash(_key(grid, body)), cache_dir)
-    t = _PROCESS_TABLES.get(k)
-    if t is None:
-        t = load_or_build(grid, body, cache_dir=cache_dir, verbose=False, progress=False)
-        _PROCESS_TABLES[k] = t
-    return t
-
-
-# ----------------------------------------------------------------------------- kernels
-
-
-# ----------------------------------------------------------------------------- walks
-
-def phi_of(theta, w):
-    """φ = (θ + π w) mod π in [0, π) (arrays), the same reduction as the kernels."""
-    x = np.asarray(theta, dtype=np.float64) + math.pi * np.asarray(w, dtype=np.float64)
-    x = x - math.pi * np.floor(x * _INV_PI)
-    return np.where((x >= math.pi) | (x < 0.0), 0.0, x)
-
-
-def theta_of(phi, w):
-    """θ = (φ − π w) mod π in [0, π) (arrays)."""
-    x = np.asarray(phi, dtype=np.float64) - math.pi * np.asarray(w, dtype=np.float64)
-    x = x - math.pi * np.floor(x * _INV_PI)
-    return np.where((x >= math.pi) | (x < 0.0), 0.0, x)
 
 
 # ----------------------------------------------------------------------------- command line
 
 def main(argv=None):
-    """Build (or load) the published table: ``python -m hy51lib.published [--workers N]``.
+    """Build (or load) the published table: ``python -m hy51lib.maps.published [--workers N]``.
 
     The build is checkpointed, so this resumes one that an import started (or an
     interrupted run).  The ensembles on the table are run by the captures study
     (``studies.captures``, ``map_kinds``) through ``fastmap.run_ensemble``.
     """
     import argparse
-    from .run.ensemble import default_workers
+    from ..run.ensemble import default_workers
     ap = argparse.ArgumentParser(description=main.__doc__)
     ap.add_argument("--workers", type=int, default=0, help="0: all cores")
     args = ap.parse_args(argv)
@@ -513,5 +475,5 @@ def main(argv=None):
 if __name__ == "__main__":
     # Run through the imported module, not ``__main__``: checkpoint keys name the task
     # functions by module, so ``python -m`` must resume what an import started.
-    from hy51lib import published as _published
+    from hy51lib.maps import published as _published
     _published.main()

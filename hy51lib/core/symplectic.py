@@ -5,8 +5,9 @@ by F(φ, P) = φP + G(φ, P), P = w′: w = P + G_φ(φ, P), ψ = φ + G_P(φ, P
 any smooth G.  G is a tensor B-spline (quintic, periodic in φ; cubic in P) fitted by
 least squares to the table's samples (``gf_assemble``, ``gf_penalty``, ``gf_chol_solve``);
 each step solves w = P + G_φ(φ, P) for P by Chebyshev's method seeded by the table
-(``gf_sym_step``); ``gf_run_lanes`` is the walker with the capture detector of
-``core.tuplemap``.  Pure numba functions; the validated API is ``hy51lib.symplectic``.
+(``gf_sym_step``); ``gf_step`` / ``gf_seed`` are walked by ``core.walker``
+(``gf_walk``, ``gf_replay``).  Pure numba functions; the validated API is
+``hy51lib.symplectic``.
 """
 import math
 
@@ -14,11 +15,12 @@ import numpy as np
 from numba import njit
 
 from ._llvm import prefetch
-from .spline import bspline_weights, eval_packed
-from .tuplemap import (REASON_CAPTURED, REASON_LEFT_TABLE, REASON_MAX_ORBITS, capture_update,
-                       phi_of)
+from .detector import FIRST_FAILURE, REASON_LEFT_TABLE, reduce_pi
+from .bspline import eval_packed, prefetch_cell
+from .walker import advance, make_replay, make_walker
 
-REASON_NEWTON = 3
+#: Stop reason of a walk whose step's implicit equation has no root.
+REASON_NEWTON = FIRST_FAILURE
 
 
 
@@ -209,53 +211,7 @@ def gf_quintic01(t):
 
 
 @njit(nogil=True, inline="always")
-def gf_seed_dw(tab, w, phi):
-    """dω of the B-spline table (``tables.eval_packed`` without δφ): the Newton seed."""
-    h = 1
-    while w >= tab[h + 8]:
-        h += 16
-    d0 = 0.0
-    g = 0.0
-    wt = 1.0
-    while True:
-        u = (w - tab[h]) * tab[h + 1]
-        i = int(u)
-        nw2 = int(tab[h + 3]) - 2
-        if i > nw2:
-            i = nw2
-        elif i < 0:
-            i = 0
-        t = u - i
-        v = phi * tab[h + 2]
-        j = int(v)
-        nphi = int(tab[h + 4])
-        if j >= nphi:
-            j = nphi - 1
-        s = v - j
-        a0, a1, a2, a3 = bspline_weights(t)
-        b0, b1, b2, b3 = bspline_weights(s)
-        row = int(tab[h + 6])
-        k = int(tab[h + 5]) + i * row + 2 * j
-        c0 = b0 * tab[k] + b1 * tab[k + 2] + b2 * tab[k + 4] + b3 * tab[k + 6]
-        k += row
-        c1 = b0 * tab[k] + b1 * tab[k + 2] + b2 * tab[k + 4] + b3 * tab[k + 6]
-        k += row
-        c2 = b0 * tab[k] + b1 * tab[k + 2] + b2 * tab[k + 4] + b3 * tab[k + 6]
-        k += row
-        c3 = b0 * tab[k] + b1 * tab[k + 2] + b2 * tab[k + 4] + b3 * tab[k + 6]
-        d0 += wt * (a0 * c0 + a1 * c1 + a2 * c2 + a3 * c3)
-        if g > 0.0 or not w > tab[h + 7]:
-            break
-        x = (w - tab[h + 7]) * tab[h + 9]
-        g = x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
-        d0 *= 1.0 - g
-        wt = g
-        h += 16
-    return d0
-
-
-@njit(nogil=True, inline="always")
-def gf_sym_step(tab, gp, seam, tol, maxit, phi, w):
+def gf_sym_step(tab, itab, gp, seam, tol, maxit, phi, w):
     """(dω, δφ, status, Newton iterations) of one orbit from (φ ∈ [0, π), w) inside
     the table.
 
@@ -270,9 +226,9 @@ def gf_sym_step(tab, gp, seam, tol, maxit, phi, w):
     the general ``gf_gall`` is used (the same function of (φ, P), blended).
     """
     if w < seam:
-        d, p0 = eval_packed(tab, w, phi)
+        d, p0 = eval_packed(tab, itab, w, phi)
         return d, p0, 0, 0
-    return gf_sym_solve(gp, tol, maxit, phi, w, gf_seed_dw(tab, w, phi))
+    return gf_sym_solve(gp, tol, maxit, phi, w, eval_packed(tab, itab, w, phi)[0])
 
 
 @njit(nogil=True, inline="always")
@@ -377,32 +333,6 @@ def gf_sym_solve(gp, tol, maxit, phi, w, d):
 
 
 @njit(nogil=True, inline="always")
-def gf_prefetch_table(tab, w, phi):
-    """Ask for the 4 coefficient rows of the table cell at (w, φ ∈ [0, π)) (first band
-    of a blend zone; both functions: 8 doubles from the row's first, two cache lines at
-    most)."""
-    h = 1
-    while w >= tab[h + 8]:
-        h += 16
-    i = int((w - tab[h]) * tab[h + 1])
-    nw2 = int(tab[h + 3]) - 2
-    if i > nw2:
-        i = nw2
-    elif i < 0:
-        i = 0
-    j = int(phi * tab[h + 2])
-    nphi = int(tab[h + 4])
-    if j >= nphi:
-        j = nphi - 1
-    row = int(tab[h + 6])
-    k = int(tab[h + 5]) + i * row + 2 * j
-    for _ in range(4):
-        prefetch(tab, k)
-        prefetch(tab, k + 7)
-        k += row
-
-
-@njit(nogil=True, inline="always")
 def gf_prefetch_g(gp, P, phi):
     """Ask for the 4 coefficient rows of G's cell at (φ, P) (6 doubles per row; nothing
     outside G's range)."""
@@ -431,7 +361,7 @@ def gf_prefetch_g(gp, P, phi):
 
 
 @njit(cache=True, nogil=True)
-def gf_eval_many(tab, gp, seam, tol, maxit, wmin, wmax, ws, phis, dw, dphi, status, iters):
+def gf_eval_many(tab, itab, gp, seam, tol, maxit, wmin, wmax, ws, phis, dw, dphi, status, iters):
     for i in range(ws.size):
         w = ws[i]
         if not (w >= wmin and w <= wmax) or not math.isfinite(phis[i]):
@@ -440,10 +370,7 @@ def gf_eval_many(tab, gp, seam, tol, maxit, wmin, wmax, ws, phis, dw, dphi, stat
             status[i] = REASON_LEFT_TABLE
             iters[i] = 0
             continue
-        ph = phis[i] - math.pi * np.floor(phis[i] * _INV_PI)
-        if ph >= math.pi or ph < 0.0:
-            ph = 0.0
-        d, p, st, it = gf_sym_step(tab, gp, seam, tol, maxit, ph, w)
+        d, p, st, it = gf_sym_step(tab, itab, gp, seam, tol, maxit, reduce_pi(phis[i]), w)
         status[i] = st
         iters[i] = it
         if st != 0:
@@ -583,197 +510,45 @@ def gf_gband_many_k(gp, h, Ps, phis, out):
         out[i] = gf_gband(gp, h, Ps[i], phis[i])[0]
 
 
-@njit(cache=True, nogil=True)
-def gf_step(tab, gp, seam, phi, w):
-    """One orbit from (φ, w): (φ', w', θ' − θ, status) — the reference step, the same
-    arithmetic as the lane loop."""
-    d0, p0, st, it = gf_sym_step(tab, gp, seam, NEWTON_TOL, NEWTON_MAXIT, phi, w)
-    w1 = w + d0
-    dth = math.pi * (w + w1) + p0
-    ph1 = phi + 2.0 * math.pi * w1 + p0
-    ph1 -= math.pi * np.floor(ph1 * _INV_PI)
-    if ph1 >= math.pi or ph1 < 0.0:
-        ph1 = 0.0
+@njit(cache=True, nogil=True, inline="always")
+def gf_seed(args, phi, w):
+    """The Newton seed of the step from (φ, w) — the table's dω there, whose cell was
+    prefetched — and a prefetch of the cell of G the solve will read (``walker``
+    protocol; ``args`` = (tab, itab, gp, seam)); 0 below the seam, where the step is
+    the plain table's."""
+    tab, itab, gp, seam = args
+    if w < seam:
+        return 0.0
+    d = eval_packed(tab, itab, w, phi)[0]
+    gf_prefetch_g(gp, w + d, phi)
+    return d
+
+
+@njit(cache=True, nogil=True, inline="always")
+def gf_step(args, phi, w, seed):
+    """One orbit of the area-preserving map from (φ, w) (``walker`` protocol): (φ', w',
+    θ' − θ, status); ``seed`` is ``gf_seed``'s.  Status ``REASON_NEWTON``: the implicit
+    equation has no root (the walk ends at its last state)."""
+    tab, itab, gp, seam = args
+    if w < seam:
+        d0, p0 = eval_packed(tab, itab, w, phi)
+        st = 0
+    else:
+        d0, p0, st, it = gf_sym_solve(gp, NEWTON_TOL, NEWTON_MAXIT, phi, w, seed)
+    ph1, w1, dth = advance(phi, w, d0, p0)
     return ph1, w1, dth, st
 
 
-@njit(cache=True, nogil=True)
-def gf_replay(tab, gp, seam, phi, w, n, ring_ph, ring_w, ring_dth):
-    K = ring_ph.size
-    m = min(n, K - 1)
-    q = 0
-    if n - m == 0:
-        ring_ph[0] = phi
-        ring_w[0] = w
-        q = 1
-    for k in range(n):
-        phi, w, dth, st = gf_step(tab, gp, seam, phi, w)
-        if k + 1 >= n - m:
-            if q > 0:
-                ring_dth[q - 1] = dth
-            ring_ph[q] = phi
-            ring_w[q] = w
-            q += 1
-    return m
+@njit(cache=True, nogil=True, inline="always")
+def gf_prefetch(args, phi, w):
+    """The table cell of the next step's seed (``walker`` protocol)."""
+    tab, itab, gp, seam = args
+    prefetch_cell(tab, itab, w, phi)
 
 
-@njit(cache=True, nogil=True)
-def gf_run_lanes(tab, gp, seam, wmin, wmax, th0, w0, max_orbits, band, rate, quiet, n_lanes,
-               keep, snap, out_i, out_f, rec_start, rec_stride, rec_ph, rec_w):
-    """``fastmap.gf_run_lanes`` with the symplectic step (same outputs, same detector);
-    reason REASON_NEWTON when a step's implicit equation fails (the state is then the
-    last good one)."""
-    n = th0.size
-    L = min(n_lanes, n)
-    lph = np.zeros(L)
-    lw = np.zeros(L)
-    lc = np.zeros(L)
-    lmin = np.zeros(L)
-    lmax = np.zeros(L)
-    ltr = np.full(L, -1, dtype=np.int64)
-    lon = np.zeros(L, dtype=np.int64)
-    lk = np.zeros(L, dtype=np.int64)
-    lsk = np.zeros(L, dtype=np.int64)
-    l_sa = np.zeros((L, 2))
-    l_pa = np.zeros((L, 2))
-    n_rec = rec_ph.size
-    m_rec = 0
-    next_rec = rec_start if n_rec > 0 else -1
-    if n_rec > 0 and rec_start == 0:
-        rec_ph[0] = phi_of(th0[0], w0[0])
-        rec_w[0] = w0[0]
-        m_rec = 1
-        next_rec = rec_stride if n_rec > 1 else -1
-    nxt = 0
-    active = 0
-    # The lane start and store are written out here, not taken from tuplemap.next_trial /
-    # finish_trial as the other walkers do: with those inlined helpers this loop ran at a
-    # median 156 against 114 ns/orbit (8 interleaved runs each, same walks bit for bit).
-    for l in range(L):
-        while nxt < n:
-            tr = nxt
-            nxt += 1
-            ph_0 = phi_of(th0[tr], w0[tr])
-            out_f[tr, 0] = w0[tr]
-            out_f[tr, 1] = w0[tr]
-            out_f[tr, 2] = ph_0
-            out_f[tr, 3] = w0[tr]
-            snap[tr, 0] = ph_0
-            snap[tr, 1] = w0[tr]
-            snap[tr, 2] = 0.0
-            if w0[tr] >= wmin and w0[tr] <= wmax:
-                lph[l], lw[l], lc[l], lmin[l], lmax[l] = ph_0, w0[tr], w0[tr], w0[tr], w0[tr]
-                ltr[l], lon[l], lk[l], lsk[l] = tr, 0, 0, 0
-                l_sa[l, 0] = ph_0
-                l_sa[l, 1] = w0[tr]
-                l_pa[l, 0] = ph_0
-                l_pa[l, 1] = w0[tr]
-                active += 1
-                break
-            out_i[tr, 0] = 0
-            out_i[tr, 1] = REASON_LEFT_TABLE
-            out_i[tr, 2] = -1
-    seed = np.zeros(L)
-    while active > 0:
-        # Software pipelining across lanes: first every lane's Newton seed (the table
-        # cell it reads was prefetched when the lane's state became known) and a
-        # prefetch of the cell of G it will solve in; then every lane's step, whose G
-        # rows have arrived meanwhile.  Each lane's arithmetic is gf_sym_step's, in the
-        # same order: the walks are bit for bit those of the one-lane loop.
-        for l in range(L):
-            if ltr[l] >= 0 and lw[l] >= seam:
-                seed[l] = gf_seed_dw(tab, lw[l], lph[l])
-                gf_prefetch_g(gp, lw[l] + seed[l], lph[l])
-        for l in range(L):
-            tr = ltr[l]
-            if tr < 0:
-                continue
-            phi = lph[l]
-            w = lw[l]
-            if w < seam:
-                d0, p0 = eval_packed(tab, w, phi)
-                st = 0
-            else:
-                d0, p0, st, it = gf_sym_solve(gp, NEWTON_TOL, NEWTON_MAXIT, phi, w, seed[l])
-            w1 = w + d0
-            ph1 = phi + 2.0 * math.pi * w1 + p0
-            ph1 -= math.pi * np.floor(ph1 * _INV_PI)
-            if ph1 >= math.pi or ph1 < 0.0:
-                ph1 = 0.0
-            kk = lk[l]
-            if st == REASON_NEWTON:
-                ph1 = phi
-                w1 = w
-                inside = True
-            else:
-                kk += 1
-                inside = (w1 >= wmin) & (w1 <= wmax) & (st == 0)
-                lk[l] = kk
-                lph[l] = ph1
-                lw[l] = w1
-                lmin[l] = min(lmin[l], w1)
-                lmax[l] = max(lmax[l], w1)
-                if kk == lsk[l] + keep:
-                    l_pa[l, 0] = l_sa[l, 0]
-                    l_pa[l, 1] = l_sa[l, 1]
-                    l_sa[l, 0] = ph1
-                    l_sa[l, 1] = w1
-                    lsk[l] = kk
-                if kk == next_rec and tr == 0:
-                    rec_ph[m_rec] = ph1
-                    rec_w[m_rec] = w1
-                    m_rec += 1
-                    next_rec = next_rec + rec_stride if m_rec < n_rec else -1
-            c, on, cap = capture_update(lc[l], lon[l], kk, w1, band, rate, quiet)
-            if st != REASON_NEWTON:
-                lc[l] = c
-                lon[l] = on
-            else:
-                cap = False
-            if inside & (not cap) & (kk < max_orbits) & (st != REASON_NEWTON):
-                gf_prefetch_table(tab, w1, ph1)
-                continue
-            if st == REASON_NEWTON:
-                reason = REASON_NEWTON
-            elif not inside:
-                reason = REASON_LEFT_TABLE
-            elif cap:
-                reason = REASON_CAPTURED
-            else:
-                reason = REASON_MAX_ORBITS
-            out_i[tr, 0] = kk
-            out_i[tr, 1] = reason
-            out_i[tr, 2] = on if reason == REASON_CAPTURED else -1
-            out_f[tr, 0] = lmin[l]
-            out_f[tr, 1] = lmax[l]
-            out_f[tr, 2] = ph1
-            out_f[tr, 3] = w1
-            snap[tr, 0] = l_pa[l, 0]
-            snap[tr, 1] = l_pa[l, 1]
-            snap[tr, 2] = max(lsk[l] - keep, 0)
-            ltr[l] = -1
-            active -= 1
-            while nxt < n:
-                tr = nxt
-                nxt += 1
-                ph_0 = phi_of(th0[tr], w0[tr])
-                out_f[tr, 0] = w0[tr]
-                out_f[tr, 1] = w0[tr]
-                out_f[tr, 2] = ph_0
-                out_f[tr, 3] = w0[tr]
-                snap[tr, 0] = ph_0
-                snap[tr, 1] = w0[tr]
-                snap[tr, 2] = 0.0
-                if w0[tr] >= wmin and w0[tr] <= wmax:
-                    lph[l], lw[l], lc[l], lmin[l], lmax[l] = ph_0, w0[tr], w0[tr], w0[tr], w0[tr]
-                    ltr[l], lon[l], lk[l], lsk[l] = tr, 0, 0, 0
-                    l_sa[l, 0] = ph_0
-                    l_sa[l, 1] = w0[tr]
-                    l_pa[l, 0] = ph_0
-                    l_pa[l, 1] = w0[tr]
-                    active += 1
-                    break
-                out_i[tr, 0] = 0
-                out_i[tr, 1] = REASON_LEFT_TABLE
-                out_i[tr, 2] = -1
-    return m_rec
+#: The area-preserving map's walker and reference replay (``walker.make_walker``):
+#: software pipelining across lanes — first every lane's seed (its table cell was
+#: prefetched when the lane's state became known) and a prefetch of its cell of G,
+#: then every lane's solve, whose G rows have arrived meanwhile.
+gf_walk = make_walker(gf_step, gf_prefetch, gf_seed, name="walk_symplectic")
+gf_replay = make_replay(gf_step, gf_seed, name="replay_symplectic")

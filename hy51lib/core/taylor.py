@@ -166,6 +166,152 @@ def ln_approx(x):
     return ex * _LN2 + 2.0 * z * (1.0 + z2 * (1.0 / 3.0 + z2 * (0.2 + z2 * (1.0 / 7.0))))
 
 
+# ----------------------------------------------------------------------------- shared
+# The pieces of a step that the state kernel here and the tangent kernel
+# (``taylor_tangent``) share, written once.  Each is a whole statement or group of
+# statements of the step, inlined into the caller with the same contraction-only
+# fastmath, so both kernels compute exactly what they computed when the pieces were
+# written out in each (bit for bit).
+
+@njit(nogil=True, inline="always", fastmath=_FM)
+def series_tables(e, kw, n):
+    """Per-order constants of a step's recurrences, orders 0 … n − 1 (and n).
+
+    Returns
+    -------
+    C1, S1, C2, S2 : (n,) ndarray
+        Coefficient k of e cos(f0 + u) is C1[k] cos f0 + S1[k] sin f0, and of
+        (e²/2) cos(2f0 + 2u) is C2[k] cos 2f0 + S2[k] sin 2f0 (u^k/k! with the
+        derivative cycle cos -> −sin -> −cos -> sin).
+    inv, c2k, kwk : (n + 1,) ndarray
+        1/k, 2/k and kw/k (index 0 unused).
+    """
+    C1 = np.zeros(n)
+    S1 = np.zeros(n)
+    C2 = np.zeros(n)
+    S2 = np.zeros(n)
+    fac = 1.0
+    for k in range(n):
+        if k > 0:
+            fac *= k
+        r4 = k & 3
+        cc = 1.0 if r4 == 0 else (-1.0 if r4 == 2 else 0.0)
+        ss = -1.0 if r4 == 1 else (1.0 if r4 == 3 else 0.0)
+        C1[k] = e * cc / fac
+        S1[k] = e * ss / fac
+        C2[k] = 0.5 * e * e * cc * 2.0 ** k / fac
+        S2[k] = 0.5 * e * e * ss * 2.0 ** k / fac
+    inv = np.zeros(n + 1)
+    c2k = np.zeros(n + 1)
+    kwk = np.zeros(n + 1)
+    for k in range(1, n + 1):
+        inv[k] = 1.0 / k
+        c2k[k] = 2.0 / k
+        kwk[k] = kw / k
+    return C1, S1, C2, S2, inv, c2k, kwk
+
+
+@njit(nogil=True, inline="always", fastmath=_FM)
+def state_arrays(n):
+    """Work arrays of the state's Taylor coefficients, orders 0 … n − 1: θ, w,
+    T = dθ/df, (Gr, Gi) = exp(2i(θ − f)), q = 1 + e cos f, Q = q²."""
+    return (np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
+            np.zeros(n))
+
+
+@njit(nogil=True, inline="always", fastmath=_FM)
+def geometry(fcur, e, ome, n, C1, S1, C2, S2, q, Q):
+    """The Taylor coefficients of q = 1 + e cos f and Q = q² at f = ``fcur`` into ``q``
+    and ``Q`` (orders 0 … n − 1); returns (q0, 1/Q0).
+
+    1 + e cos f loses ~5 digits to cancellation near aphelion, where dθ/df ~ 1/q² is
+    largest: there 1 + cos f = sin²f / (1 − cos f) is used (``ome`` = 1 − e).  The
+    closed form of Q_k cancels for small k near aphelion; the products of q's
+    coefficients do not (Q_k h^k / Q_0 for k >= 3 is negligible)."""
+    c1 = math.cos(fcur)
+    s1 = math.sin(fcur)
+    c2 = c1 * c1 - s1 * s1
+    s2 = 2.0 * s1 * c1
+    for k in range(1, n):
+        a = C1[k] * c1 + S1[k] * s1
+        q[k] = a
+        Q[k] = 2.0 * a + C2[k] * c2 + S2[k] * s2
+    if c1 < 0.0:
+        q0 = ome + e * (s1 * s1 / (1.0 - c1))
+    else:
+        q0 = 1.0 + e * c1
+    q[0] = q0
+    Q[0] = q0 * q0
+    Q[1] = 2.0 * q0 * q[1]
+    Q[2] = 2.0 * q0 * q[2] + q[1] * q[1]
+    return q0, 1.0 / Q[0]
+
+
+@njit(nogil=True, inline="always", fastmath=_FM)
+def state_step_log(th, w, P, whi, lntol, lnhmax, ip1, ip):
+    """ln h of the Jorba–Zou step from the state's last two Taylor coefficients (orders
+    P − 1 and P), relative to max(1, |w|), capped at ln ``_HMAX``."""
+    scale = max(1.0, abs(whi))
+    e1 = max(abs(th[P - 1]), abs(w[P - 1]))
+    e2 = max(abs(th[P]), abs(w[P]))
+    lh = lnhmax
+    lts = lntol + ln_approx(scale)
+    if e1 > 0.0:
+        lh = min(lh, (lts - ln_approx(e1)) * ip1)
+    if e2 > 0.0:
+        lh = min(lh, (lts - ln_approx(e2)) * ip)
+    return lh
+
+
+@njit(nogil=True, inline="always", fastmath=_FM)
+def two_sum(hi, lo, d):
+    """(hi, lo) + d as a compensated sum (Knuth's TwoSum, then renormalised); no product,
+    so contraction cannot break it."""
+    s = hi + d
+    bp = s - hi
+    lo += (hi - (s - bp)) + (d - bp)
+    hi = s + lo
+    lo -= hi - s
+    return hi, lo
+
+
+@njit(nogil=True, inline="always", fastmath=_FM)
+def wrap_turns(thr, turns):
+    """θ back into [0, 2π), the whole turns counted apart (a bounded number keeps the
+    relative tolerance meaningful)."""
+    if thr >= _TWO_PI or thr < 0.0:
+        kk = math.floor(thr / _TWO_PI)
+        thr -= kk * _TWO_PI
+        turns += kk
+    return thr, turns
+
+
+@njit(nogil=True, inline="always", fastmath=_FM)
+def advance_f(fcur, flo, ncur, h):
+    """f += h, compensated; wrapping by 2π is exact (Sterbenz)."""
+    fcur, flo = two_sum(fcur, flo, h)
+    if fcur >= _PI:
+        fcur -= _TWO_PI
+        ncur += 1.0
+    return fcur, flo, ncur
+
+
+@njit(nogil=True, inline="always", fastmath=_FM)
+def land_step(lh, dist):
+    """The step h = exp(lh), clipped to land on the next stop ``dist`` away:
+    (h, landed, status) with status ``STATUS_NONFINITE`` (a NaN coefficient makes lh
+    NaN) or ``STATUS_STEP_UNDERFLOW`` (h below ``_HMIN``: the series blew up)."""
+    h = math.exp(lh)
+    if not (h > 0.0):
+        return h, False, STATUS_NONFINITE
+    land = h >= dist
+    if land:
+        h = dist
+    elif h < _HMIN:
+        return h, False, STATUS_STEP_UNDERFLOW
+    return h, land, STATUS_OK
+
+
 @njit(cache=True, nogil=True, fastmath=_FM)
 def taylor_stops_order(theta0, w0, E0, E_stops, p, tol, order, max_steps, out):
     """Integrate the planar equation with Taylor order ``order`` and record at stops.
@@ -209,40 +355,9 @@ def taylor_stops_order(theta0, w0, E0, E_stops, p, tol, order, max_steps, out):
     if not (tol > 0.0 and tol < 1.0):
         return STATUS_STEP_UNDERFLOW, 0, 0
 
-    # Work arrays, once per call.  th, w: Taylor coefficients of theta and w (in f);
-    # T = dtheta/df; (Gr, Gi) = exp(2i(theta - f)); q = 1 + e cos f; Q = q^2.
-    th = np.zeros(n)
-    w = np.zeros(n)
-    T = np.zeros(n)
-    Gr = np.zeros(n)
-    Gi = np.zeros(n)
-    q = np.zeros(n)
-    Q = np.zeros(n)
-    # Coefficient k of e cos(f0+u) is C1[k] cos f0 + S1[k] sin f0, and of
-    # (e^2/2) cos(2f0+2u) is C2[k] cos 2f0 + S2[k] sin 2f0 (u^k/k! with the
-    # derivative cycle cos -> -sin -> -cos -> sin).
-    C1 = np.zeros(n)
-    S1 = np.zeros(n)
-    C2 = np.zeros(n)
-    S2 = np.zeros(n)
-    inv = np.zeros(n + 1)
-    fac = 1.0
-    for k in range(n):
-        if k > 0:
-            fac *= k
-        r4 = k & 3
-        cc = 1.0 if r4 == 0 else (-1.0 if r4 == 2 else 0.0)
-        ss = -1.0 if r4 == 1 else (1.0 if r4 == 3 else 0.0)
-        C1[k] = e * cc / fac
-        S1[k] = e * ss / fac
-        C2[k] = 0.5 * e * e * cc * 2.0 ** k / fac
-        S2[k] = 0.5 * e * e * ss * 2.0 ** k / fac
-    c2k = np.zeros(n + 1)
-    kwk = np.zeros(n + 1)
-    for k in range(1, n + 1):
-        inv[k] = 1.0 / k
-        c2k[k] = 2.0 / k
-        kwk[k] = kw / k
+    # Work arrays, once per call (``state_arrays``).
+    th, w, T, Gr, Gi, q, Q = state_arrays(n)
+    C1, S1, C2, S2, inv, c2k, kwk = series_tables(e, kw, n)
     ip1 = 1.0 / (P - 1)
     ip = 1.0 / P
     lntol = math.log(tol)
@@ -262,27 +377,7 @@ def taylor_stops_order(theta0, w0, E0, E_stops, p, tol, order, max_steps, out):
                 break
             if steps >= max_steps:
                 return STATUS_MAX_STEPS, i, steps
-            c1 = math.cos(fcur)
-            s1 = math.sin(fcur)
-            c2 = c1 * c1 - s1 * s1
-            s2 = 2.0 * s1 * c1
-            for k in range(1, n):
-                a = C1[k] * c1 + S1[k] * s1
-                q[k] = a
-                Q[k] = 2.0 * a + C2[k] * c2 + S2[k] * s2
-            # 1 + e cos f loses ~5 digits to cancellation near aphelion, where
-            # dtheta/df ~ 1/q^2 is largest: use 1 + cos f = sin^2 f / (1 - cos f).
-            if c1 < 0.0:
-                q0 = ome + e * (s1 * s1 / (1.0 - c1))
-            else:
-                q0 = 1.0 + e * c1
-            q[0] = q0
-            # The closed form of Q_k cancels for small k near aphelion; the products
-            # of q's coefficients do not.  (Q_k h^k / Q_0 for k >= 3 is negligible.)
-            Q[0] = q0 * q0
-            Q[1] = 2.0 * q0 * q[1]
-            Q[2] = 2.0 * q0 * q[2] + q[1] * q[1]
-            iq = 1.0 / Q[0]
+            q0, iq = geometry(fcur, e, ome, n, C1, S1, C2, S2, q, Q)
             th[0] = thr
             w[0] = whi
             ph = 2.0 * thr - 2.0 * fcur - 2.0 * flo
@@ -347,24 +442,10 @@ def taylor_stops_order(theta0, w0, E0, E_stops, p, tol, order, max_steps, out):
                 tp = tk
                 wprev = wn
             # Jorba-Zou step from the last two coefficients, in logarithms (one exp).
-            scale = max(1.0, abs(whi))
-            e1 = max(abs(th[P - 1]), abs(w[P - 1]))
-            e2 = max(abs(th[P]), abs(w[P]))
-            lh = lnhmax
-            lts = lntol + ln_approx(scale)
-            if e1 > 0.0:
-                lh = min(lh, (lts - ln_approx(e1)) * ip1)
-            if e2 > 0.0:
-                lh = min(lh, (lts - ln_approx(e2)) * ip)
-            h = math.exp(lh)
-            if not (h > 0.0):
-                # A NaN coefficient (non-finite state) makes lh NaN.
-                return STATUS_NONFINITE, i, steps
-            land = h >= dist
-            if land:
-                h = dist
-            elif h < _HMIN:
-                return STATUS_STEP_UNDERFLOW, i, steps
+            h, land, status = land_step(state_step_log(th, w, P, whi, lntol, lnhmax, ip1, ip),
+                                        dist)
+            if status != STATUS_OK:
+                return status, i, steps
             # sum_{k=1}^{P} c_k h^k = h (Odd(h^2) + h Even(h^2)): four independent
             # Horner chains of length P/2 instead of two of length P (the update is on
             # the critical path from one step to the next).
@@ -382,17 +463,9 @@ def taylor_stops_order(theta0, w0, E0, E_stops, p, tol, order, max_steps, out):
                 th_even = th_even * h2 + th[k]
                 w_even = w_even * h2 + w[k]
             thr += h * (th_odd + h * th_even)
-            # w += dw as a compensated sum (TwoSum, then renormalise).
-            dw = h * (w_odd + h * w_even)
-            sw = whi + dw
-            bp = sw - whi
-            wlo += (whi - (sw - bp)) + (dw - bp)
-            whi = sw + wlo
-            wlo -= whi - sw
-            if thr >= _TWO_PI or thr < 0.0:
-                kk = math.floor(thr / _TWO_PI)
-                thr -= kk * _TWO_PI
-                turns += kk
+            # w += dw as a compensated sum
+            whi, wlo = two_sum(whi, wlo, h * (w_odd + h * w_even))
+            thr, turns = wrap_turns(thr, turns)
             steps += 1
             if not (math.isfinite(thr) and math.isfinite(whi)):
                 return STATUS_NONFINITE, i, steps
@@ -401,15 +474,7 @@ def taylor_stops_order(theta0, w0, E0, E_stops, p, tol, order, max_steps, out):
                 fcur = fs
                 flo = fslo
                 break
-            # f += h, compensated likewise; wrapping by 2pi is exact (Sterbenz).
-            sf = fcur + h
-            bp = sf - fcur
-            flo += (fcur - (sf - bp)) + (h - bp)
-            fcur = sf + flo
-            flo -= fcur - sf
-            if fcur >= _PI:
-                fcur -= _TWO_PI
-                ncur += 1.0
+            fcur, flo, ncur = advance_f(fcur, flo, ncur, h)
         out[i, 0] = thr + turns * _TWO_PI
         out[i, 1] = whi + wlo
     return STATUS_OK, E_stops.size, steps

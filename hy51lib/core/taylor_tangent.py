@@ -1,6 +1,8 @@
 """Adaptive Taylor series of the planar spin equation together with two tangent vectors.
 
-The state part is the kernel of ``hy51lib.taylor`` (read its docstring first): the
+The state part is the kernel of ``core.taylor`` (read its docstring first; the pieces
+of a step both kernels share — series constants, geometry, step rule, compensated
+sums, landing — are its inline helpers, written once): the
 planar equation is integrated in the true anomaly f, with beta = sqrt(1-e^2),
 q = 1 + e cos f, Q = q^2, psi = theta - f, G = exp(2 i psi), kw = -1.5 sigma / beta^3:
 
@@ -59,7 +61,7 @@ compensated (hi, lo) sums exactly as in ``taylor`` (the same floors: ~1e-11 rad 
 964 n over 5 orbits).  The tangent components are plain doubles: they enter nothing
 but themselves, their rounding is relative (~1e-16 per step, a few 1e-13 per orbit).
 
-Status codes are those of ``hy51lib.integrate`` (``STATUS_OK`` etc.).
+Status codes are those of ``core.dop853`` (``STATUS_OK`` etc.).
 """
 import math
 
@@ -68,8 +70,9 @@ from numba import njit
 
 from .dop853 import (STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK,
                         STATUS_STEP_UNDERFLOW)
-from .taylor import (MAX_ORDER, MIN_ORDER, TAYLOR_VERSION, ln_approx, default_order,
-                     e_to_f)
+from .taylor import (_FM, _HMAX, _PI, _TWO_PI, MAX_ORDER, MIN_ORDER, TAYLOR_VERSION, advance_f,
+                     default_order, e_to_f, geometry, land_step, ln_approx, series_tables,
+                     state_arrays, state_step_log, two_sum, wrap_turns)
 
 __all__ = ["taylor_tangent_stops", "taylor_tangent_stops_order", "taylor_tangent_orbit",
            "orbit_step", "make_context", "CTX_SIZE",
@@ -85,13 +88,6 @@ TAYLOR_TANGENT_VERSION = "taylor-tangent-1+" + TAYLOR_VERSION
 #: 1e-15 (``benchmarks/bench_gali.py``; tol 1e-12 is as accurate there, for ~2 % fewer
 #: steps).
 DEFAULT_TOL = 1e-13
-
-_TWO_PI = 2.0 * math.pi
-_PI = math.pi
-# As in ``taylor`` (step cap in f, underflow guard, contraction-only fastmath).
-_HMAX = 0.5
-_HMIN = 1e-14 * _PI
-_FM = {"contract"}
 
 
 @njit(cache=True, nogil=True, fastmath=_FM)
@@ -117,13 +113,7 @@ def _integrate(y, turns0, n0, f0, f0lo, ns_arr, fs_arr, fslo_arr, p, tol, order,
 
     # Taylor coefficients: th, w, T = dtheta/df, (Gr, Gi) = G, q, Q as in ``taylor``;
     # Cc = q Re(G); U_a, V_a, A_a = dU_a/df for the two tangent vectors.
-    th = np.zeros(n)
-    w = np.zeros(n)
-    T = np.zeros(n)
-    Gr = np.zeros(n)
-    Gi = np.zeros(n)
-    q = np.zeros(n)
-    Q = np.zeros(n)
+    th, w, T, Gr, Gi, q, Q = state_arrays(n)
     Cc = np.zeros(n)
     U1 = np.zeros(n)
     V1 = np.zeros(n)
@@ -131,29 +121,9 @@ def _integrate(y, turns0, n0, f0, f0lo, ns_arr, fs_arr, fslo_arr, p, tol, order,
     U2 = np.zeros(n)
     V2 = np.zeros(n)
     A2 = np.zeros(n)
-    C1 = np.zeros(n)
-    S1 = np.zeros(n)
-    C2 = np.zeros(n)
-    S2 = np.zeros(n)
-    fac = 1.0
-    for k in range(n):
-        if k > 0:
-            fac *= k
-        r4 = k & 3
-        cc = 1.0 if r4 == 0 else (-1.0 if r4 == 2 else 0.0)
-        ss = -1.0 if r4 == 1 else (1.0 if r4 == 3 else 0.0)
-        C1[k] = e * cc / fac
-        S1[k] = e * ss / fac
-        C2[k] = 0.5 * e * e * cc * 2.0 ** k / fac
-        S2[k] = 0.5 * e * e * ss * 2.0 ** k / fac
-    inv = np.zeros(n + 1)
-    c2k = np.zeros(n + 1)
-    kwk = np.zeros(n + 1)
+    C1, S1, C2, S2, inv, c2k, kwk = series_tables(e, kw, n)
     kvk = np.zeros(n + 1)
     for k in range(1, n + 1):
-        inv[k] = 1.0 / k
-        c2k[k] = 2.0 / k
-        kwk[k] = kw / k
         kvk[k] = 2.0 * kw / k
     ip1 = 1.0 / (P - 1)
     ip = 1.0 / P
@@ -188,24 +158,7 @@ def _integrate(y, turns0, n0, f0, f0lo, ns_arr, fs_arr, fslo_arr, p, tol, order,
                 y[4] = u2
                 y[5] = v2
                 return STATUS_MAX_STEPS, i, steps, turns
-            # --- geometric coefficients (as in ``taylor``)
-            c1 = math.cos(fcur)
-            s1 = math.sin(fcur)
-            c2 = c1 * c1 - s1 * s1
-            s2 = 2.0 * s1 * c1
-            for k in range(1, n):
-                a = C1[k] * c1 + S1[k] * s1
-                q[k] = a
-                Q[k] = 2.0 * a + C2[k] * c2 + S2[k] * s2
-            if c1 < 0.0:
-                q0 = ome + e * (s1 * s1 / (1.0 - c1))
-            else:
-                q0 = 1.0 + e * c1
-            q[0] = q0
-            Q[0] = q0 * q0
-            Q[1] = 2.0 * q0 * q[1]
-            Q[2] = 2.0 * q0 * q[2] + q[1] * q[1]
-            iq = 1.0 / Q[0]
+            q0, iq = geometry(fcur, e, ome, n, C1, S1, C2, S2, q, Q)
             # --- order 0 and the order-1 coefficients that need only order 0
             th[0] = thr
             w[0] = whi
@@ -288,15 +241,7 @@ def _integrate(y, turns0, n0, f0, f0lo, ns_arr, fs_arr, fslo_arr, p, tol, order,
                 U1[k + 1] = ak1 * inv[k + 1]
                 U2[k + 1] = ak2 * inv[k + 1]
             # --- step size: ``taylor``'s rule on the state's last two coefficients ...
-            scale = max(1.0, abs(whi))
-            e1 = max(abs(th[P - 1]), abs(w[P - 1]))
-            e2 = max(abs(th[P]), abs(w[P]))
-            lh = lnhmax
-            lts = lntol + ln_approx(scale)
-            if e1 > 0.0:
-                lh = min(lh, (lts - ln_approx(e1)) * ip1)
-            if e2 > 0.0:
-                lh = min(lh, (lts - ln_approx(e2)) * ip)
+            lh = state_step_log(th, w, P, whi, lntol, lnhmax, ip1, ip)
             # The same rule on each tangent vector, relative to its own size (see the
             # module docstring: with the state's rule alone the tangent error is
             # 10-1000 times the state's).  A zero vector has no relative error.
@@ -311,18 +256,11 @@ def _integrate(y, turns0, n0, f0, f0lo, ns_arr, fs_arr, fslo_arr, p, tol, order,
                 lh = min(lh, (lntol - ln_approx(f1)) * ip1)
             if f2 > 0.0:
                 lh = min(lh, (lntol - ln_approx(f2)) * ip)
-            h = math.exp(lh)
-            if not (h > 0.0):
+            h, land, status = land_step(lh, dist)
+            if status != STATUS_OK:
                 y[0] = thr
                 y[1] = whi + wlo
-                return STATUS_NONFINITE, i, steps, turns
-            land = h >= dist
-            if land:
-                h = dist
-            elif h < _HMIN:
-                y[0] = thr
-                y[1] = whi + wlo
-                return STATUS_STEP_UNDERFLOW, i, steps, turns
+                return status, i, steps, turns
             # --- Horner, odd and even parts in h^2 (independent chains)
             h2 = h * h
             k_odd = P if (P & 1) == 1 else P - 1
@@ -358,16 +296,8 @@ def _integrate(y, turns0, n0, f0, f0lo, ns_arr, fs_arr, fslo_arr, p, tol, order,
             v1 += h * (v1_o + h * v1_e)
             u2 += h * (u2_o + h * u2_e)
             v2 += h * (v2_o + h * v2_e)
-            dw = h * (w_o + h * w_e)
-            sw = whi + dw
-            bp = sw - whi
-            wlo += (whi - (sw - bp)) + (dw - bp)
-            whi = sw + wlo
-            wlo -= whi - sw
-            if thr >= _TWO_PI or thr < 0.0:
-                kk = math.floor(thr / _TWO_PI)
-                thr -= kk * _TWO_PI
-                turns += kk
+            whi, wlo = two_sum(whi, wlo, h * (w_o + h * w_e))
+            thr, turns = wrap_turns(thr, turns)
             steps += 1
             if not (math.isfinite(thr) and math.isfinite(whi) and math.isfinite(u1)
                     and math.isfinite(v1) and math.isfinite(u2) and math.isfinite(v2)):
@@ -379,14 +309,7 @@ def _integrate(y, turns0, n0, f0, f0lo, ns_arr, fs_arr, fslo_arr, p, tol, order,
                 fcur = fs
                 flo = fslo
                 break
-            sf = fcur + h
-            bp = sf - fcur
-            flo += (fcur - (sf - bp)) + (h - bp)
-            fcur = sf + flo
-            flo -= fcur - sf
-            if fcur >= _PI:
-                fcur -= _TWO_PI
-                ncur += 1.0
+            fcur, flo, ncur = advance_f(fcur, flo, ncur, h)
         out[i, 0] = thr + turns * _TWO_PI if unwrap else thr
         out[i, 1] = whi + wlo
         out[i, 2] = u1

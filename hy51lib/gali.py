@@ -75,7 +75,7 @@ __all__ = ["tangent_rhs", "make_gali2", "gali2_orbits", "gali2", "GaliResult",
            "tangent_map", "lyapunov_max", "standard_map_gali2", "standard_map_lyapunov",
            "kernel_params", "method_tolerances", "orientation_from_seed", "gali2_count", "count_task",
            "bisect_task", "GALI_VERSION", "KERNEL_VERSION", "TAYLOR_KERNEL_VERSION",
-           "kernel_version", "gali2_orbits_taylor", "GALI_METHODS", "DEFAULT_RTOL",
+           "kernel_version", "gali2_orbits_taylor", "GALI_METHODS", "DEFAULT_METHOD", "DEFAULT_RTOL",
            "DEFAULT_ATOL", "TAYLOR_TOL"]
 
 #: Bumped whenever a change here can change results (cache keys use it).
@@ -98,11 +98,17 @@ TAYLOR_KERNEL_VERSION = TAYLOR_TANGENT_VERSION
 #: Integrators of the tangent system.
 GALI_METHODS = ("dop853", "taylor")
 
+#: The default integrator: the Taylor tangent kernel, ~4x faster than DOP853 and more
+#: accurate against heyoka.py's variational system (``benchmarks/bench_gali.py``); on
+#: the 60 x 60 sigma-e grid both give the same verdict in all 3600 cells
+#: (``benchmarks/bench_gali_verdicts.py``).
+DEFAULT_METHOD = "taylor"
+
 #: Default tolerance of ``method="taylor"`` (that of the plain Taylor kernel).
 TAYLOR_TOL = _TAYLOR_TANGENT_TOL
 
 
-def kernel_version(method="dop853"):
+def kernel_version(method=DEFAULT_METHOD):
     """Version string of the integrator ``method`` uses, for cache keys."""
     return {"dop853": KERNEL_VERSION,
             "taylor": TAYLOR_KERNEL_VERSION}[check_choice("method", method, GALI_METHODS)]
@@ -229,7 +235,7 @@ def orientation_from_seed(seed):
 
 
 def gali2(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
-          rtol=None, atol=None, method="dop853"):
+          rtol=None, atol=None, method=DEFAULT_METHOD):
     """GALI(2) at successive aphelia of the planar spin, until it falls below a threshold.
 
     Parameters
@@ -251,10 +257,11 @@ def gali2(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
         default ``DEFAULT_RTOL``, ``DEFAULT_ATOL``.  ``"taylor"``: ``rtol`` is the
         tolerance of the step rule (relative to max(1, |w|); default ``TAYLOR_TOL``)
         and ``atol`` is not used.
-    method : {"dop853", "taylor"}
-        Integrator of the tangent system: DOP853 in E (``tangent_rhs``) or the Taylor
-        series in f (``core.taylor_tangent``; tested against heyoka.py's variational
-        system in ``tests/test_taylor_tangent.py``).
+    method : {"taylor", "dop853"}
+        Integrator of the tangent system: the Taylor series in f (the default,
+        ``DEFAULT_METHOD``: ``core.taylor_tangent``, tested against heyoka.py's
+        variational system in ``tests/test_taylor_tangent.py``) or DOP853 in E
+        (``tangent_rhs``).
 
     Returns
     -------
@@ -389,7 +396,7 @@ def lyapunov_max(theta0, omega0, n_orbits, body=HY51, method="shadow", d0=1e-7,
 # ------------------------------------------------------------ many initial conditions
 
 def gali2_count(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
-                phi=None, rtol=None, atol=None, method="dop853"):
+                phi=None, rtol=None, atol=None, method=DEFAULT_METHOD):
     """Orbits for GALI(2) to fall below ``threshold`` (validated; no series kept).
 
     Parameters are those of ``gali2`` (``method``: ``gali2_orbits`` for ``"dop853"``,

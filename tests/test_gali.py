@@ -141,14 +141,20 @@ def test_tangent_rhs_is_the_jacobian_of_the_planar_rhs():
 
 # ------------------------------------------------------------- the two levels of API
 
-def test_low_level_kernel_matches_high_level_and_stops_early():
+@pytest.mark.parametrize("method, kernel, tol", [
+    ("dop853", "gali2_orbits", 1e-12), ("taylor", "gali2_orbits_taylor", gali.TAYLOR_TOL)])
+def test_low_level_kernel_matches_high_level_and_stops_early(method, kernel, tol):
     p = gali.kernel_params(HY51)
     phi = gali.orientation_from_seed(7)
-    st, count, g = gali.gali2_orbits(math.pi, 500.0, p, 100, 1e-12, phi, 1e-12, 1e-12)
-    r = gali.gali2(math.pi, 500.0, max_orbits=100, threshold=1e-12, seed=7)
+    st, count, g = getattr(gali, kernel)(math.pi, 500.0, p, 100, 1e-12, phi, tol, 1e-12)
+    r = gali.gali2(math.pi, 500.0, max_orbits=100, threshold=1e-12, seed=7, method=method)
     assert st == 0 and count == r.count and g == r.value
     assert count < 100 and g < 1e-12
-    assert gali.gali2_count(math.pi, 500.0, seed=7) == (count, g)
+    assert gali.gali2_count(math.pi, 500.0, seed=7, method=method) == (count, g)
+    assert gali.DEFAULT_METHOD == "taylor" and gali.gali2(
+        math.pi, 500.0, max_orbits=100, threshold=1e-12, seed=7).value == (
+        gali.gali2(math.pi, 500.0, max_orbits=100, threshold=1e-12, seed=7,
+                   method="taylor").value)
     # a different seed is a different (random) orientation, same verdict
     assert gali.gali2(math.pi, 500.0, seed=8).phi != r.phi
     assert gali.gali2(math.pi, 500.0, seed=8).reached

@@ -9,22 +9,34 @@ Usage::
 
 Sources are jupytext percent-format scripts ``notebooks/<section>.py`` whose first
 code cell is tagged ``parameters`` (the paper's values).  In CI mode the values of
-``notebooks/ci.yaml`` are injected; ``-p name=value`` injects more.  The executed
-notebook is written to ``results/<mode>/notebooks/<section>.ipynb``.
+``notebooks/ci.yaml`` are injected; ``-p name=value`` injects more.  A name that the
+parameters cell does not assign is an error, raised before anything runs or is written.
+The executed notebook is written to ``results/<mode>/notebooks/<section>.ipynb``.
+
+Runs side by side on one checkout are safe: every run works on temporary files of its
+own (unique names) and replaces its outputs atomically, so no run ever reads another's
+half-written file; two runs of one section (and mode) serialise on a lock file in
+``results/<mode>/notebooks/.locks/``, the later one saying whom it waits for.
 """
 from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
+import fcntl
+import json
 import os
+import socket
 import sys
 import time
 from pathlib import Path
 
 from ..run.paths import folders, project_root, relative
+from ..run.store import atomic_write_text
 from .report import write_reproduction
 
-__all__ = ["SECTIONS", "NOTEBOOKS", "available_sections", "ci_parameters", "execute", "main"]
+__all__ = ["SECTIONS", "NOTEBOOKS", "available_sections", "ci_parameters", "parameter_names",
+           "check_parameters", "section_lock", "execute", "main"]
 
 #: The paper's sections, in the order their notebooks run.
 SECTIONS = ("switching", "jumping", "island964", "chain", "atlas", "sigma_e", "euler3d", "captures")
@@ -46,7 +58,70 @@ def ci_parameters(section, root=None) -> dict:
     return dict((data or {}).get(section, {}) or {})
 
 
-def execute(section, mode="paper", extra=None, root=None, log_output=False):
+def parameter_names(section, root=None) -> list:
+    """The names the ``parameters`` cell of ``notebooks/<section>.py`` assigns (read from
+    the source, nothing executed)."""
+    import jupytext
+    root = Path(root) if root is not None else project_root()
+    nb = jupytext.read(root / "notebooks" / f"{section}.py")
+    for cell in nb.cells:
+        if cell.cell_type == "code" and "parameters" in cell.metadata.get("tags", []):
+            names = []
+            for node in ast.parse(cell.source).body:
+                targets = node.targets if isinstance(node, ast.Assign) else (
+                    [node.target] if isinstance(node, (ast.AnnAssign, ast.AugAssign)) else [])
+                names += [t.id for t in targets if isinstance(t, ast.Name)]
+            return names
+    raise ValueError(f"notebooks/{section}.py has no cell tagged 'parameters'")
+
+
+def check_parameters(section, params, root=None):
+    """ValueError unless every name of ``params`` is a parameter of the section's
+    notebook (its ``parameters`` cell); the error names the unknown ones and the accepted
+    names."""
+    known = parameter_names(section, root)
+    bad = sorted(set(params) - set(known))
+    if bad:
+        raise ValueError(f"unknown parameter{'s' if len(bad) > 1 else ''} {', '.join(bad)} "
+                         f"for section {section!r}; accepted names: {', '.join(known)}")
+
+
+@contextlib.contextmanager
+def section_lock(section, mode, root=None, wait=True, stream=None):
+    """Hold the lock of one section's run (``results/<mode>/notebooks/.locks/``).
+
+    A second run of the same section and mode waits until the first is done, saying
+    which run it waits for (``wait=True``), or stops at once with a ``RuntimeError``
+    naming it (``wait=False``).  The lock is an ``flock`` on the file, so a killed run
+    releases it; the file records the holder (host, pid, start time) for the message.
+    """
+    stream = stream if stream is not None else sys.stderr
+    d = folders(mode, root)["notebooks"] / ".locks"
+    d.mkdir(parents=True, exist_ok=True)
+    path = d / f"{section}.lock"
+    fh = open(path, "a+")
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip() or "another run"
+            if not wait:
+                raise RuntimeError(f"section {section!r} ({mode} mode) is being run by "
+                                   f"{holder}") from None
+            print(f"[{mode}] {section}: waiting for {holder}", file=stream, flush=True)
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()} on {socket.gethostname()}, started "
+                 f"{time.strftime('%Y-%m-%d %H:%M:%S')}")
+        fh.flush()
+        yield path
+    finally:
+        fh.close()                      # releases the flock
+
+
+def execute(section, mode="paper", extra=None, root=None, log_output=False, wait=True):
     """Execute one section's notebook; return the path of the executed notebook.
 
     Parameters
@@ -55,7 +130,15 @@ def execute(section, mode="paper", extra=None, root=None, log_output=False):
         Name of ``notebooks/<section>.py``.
     mode : {"paper", "ci"}
     extra : dict, optional
-        More parameters to inject (override both the notebook and ci.yaml).
+        More parameters to inject (override both the notebook and ci.yaml); each must
+        be a name of the notebook's parameters cell (``check_parameters``).
+    wait : bool
+        When another run holds the section: wait for it (True) or raise RuntimeError.
+
+    Raises
+    ------
+    ValueError
+        An unknown section or parameter name, before anything runs or is written.
     """
     import jupytext
     import papermill as pm
@@ -68,45 +151,52 @@ def execute(section, mode="paper", extra=None, root=None, log_output=False):
     if mode == "ci":
         params.update(ci_parameters(section, root))
     params.update(extra or {})
+    check_parameters(section, params, root)
     out_dir = folders(mode, root)["notebooks"]
     nb = jupytext.read(src)
     nb.metadata.setdefault("kernelspec", {"name": "python3", "display_name": "Python 3",
                                           "language": "python"})
-    src_ipynb = out_dir / f".{section}.input.ipynb"
-    jupytext.write(nb, src_ipynb)
     out = out_dir / f"{section}.ipynb"
-    t0 = time.perf_counter()
-    # The kernel draws with the inline backend whatever MPLBACKEND the caller set (the
-    # Makefile sets Agg for scripts): the executed notebooks must show their figures.
-    saved_backend = os.environ.get("MPLBACKEND")
-    os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
-    try:
-        pm.execute_notebook(str(src_ipynb), str(out), parameters=params, cwd=str(root),
-                            kernel_name="python3", log_output=log_output, progress_bar=False)
-    finally:
-        if saved_backend is None:
-            os.environ.pop("MPLBACKEND", None)
-        else:
-            os.environ["MPLBACKEND"] = saved_backend
-        src_ipynb.unlink(missing_ok=True)
-        _relative_metadata(out, section, root)
+    # this run's own temporary files: papermill writes its output as it goes, so the
+    # executed notebook replaces ``out`` only when it is complete
+    tag = f"{os.getpid()}-{time.monotonic_ns()}"
+    src_ipynb = out_dir / f".{section}.{tag}.input.ipynb"
+    tmp_out = out_dir / f".{section}.{tag}.ipynb"
+    with section_lock(section, mode, root, wait=wait):
+        jupytext.write(nb, src_ipynb)
+        t0 = time.perf_counter()
+        # The kernel draws with the inline backend whatever MPLBACKEND the caller set (the
+        # Makefile sets Agg for scripts): the executed notebooks must show their figures.
+        saved_backend = os.environ.get("MPLBACKEND")
+        os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
+        try:
+            pm.execute_notebook(str(src_ipynb), str(tmp_out), parameters=params,
+                                cwd=str(root), kernel_name="python3", log_output=log_output,
+                                progress_bar=False)
+        finally:
+            if saved_backend is None:
+                os.environ.pop("MPLBACKEND", None)
+            else:
+                os.environ["MPLBACKEND"] = saved_backend
+            src_ipynb.unlink(missing_ok=True)
+            if tmp_out.exists():
+                _relative_metadata(tmp_out, out, section, root)
+                os.replace(tmp_out, out)
     print(f"[{mode}] {section}: {time.perf_counter() - t0:.1f} s -> {relative(out, root)}")
     return out
 
 
-def _relative_metadata(path, section, root):
+def _relative_metadata(path, final, section, root):
     """Papermill records the absolute input and output paths of a run in the notebook's
-    metadata; a committed notebook must hold no path of the machine it ran on."""
-    import json
-    if not path.exists():
-        return
+    metadata; a committed notebook must hold no path of the machine it ran on.  Rewrites
+    ``path`` (atomically) with the repository-relative ones of ``final``."""
     nb = json.loads(path.read_text())
     pm_meta = nb.get("metadata", {}).get("papermill")
     if not pm_meta:
         return
     pm_meta["input_path"] = f"notebooks/{section}.py"
-    pm_meta["output_path"] = relative(path, root)
-    path.write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
+    pm_meta["output_path"] = relative(final, root)
+    atomic_write_text(path, json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
 
 
 def _parse_kv(items):
@@ -131,6 +221,8 @@ def main(argv=None):
     run.add_argument("--mode", choices=("paper", "ci"), default="paper")
     run.add_argument("-p", action="append", metavar="NAME=VALUE", help="inject a parameter")
     run.add_argument("--log-output", action="store_true")
+    run.add_argument("--no-wait", action="store_true",
+                     help="stop at once if another run holds a section, instead of waiting")
     sub.add_parser("report", help="regenerate REPRODUCTION.md from results/paper")
     args = ap.parse_args(argv)
     root = project_root()
@@ -139,10 +231,21 @@ def main(argv=None):
         return 0
     sections = args.sections or available_sections(root)
     extra = _parse_kv(args.p)
+    # every section and every injected name checked before anything runs or is written
+    try:
+        for s in sections:
+            if s not in available_sections(root):
+                raise ValueError(f"section must be one of {available_sections(root)}, "
+                                 f"got {s!r}")
+            check_parameters(s, {"mode": args.mode, **extra}, root)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     failed = []
     for s in sections:
         try:
-            execute(s, args.mode, extra, root, log_output=args.log_output)
+            execute(s, args.mode, extra, root, log_output=args.log_output,
+                    wait=not args.no_wait)
         except Exception as exc:  # keep going, report at the end
             print(f"[{args.mode}] {s}: FAILED: {exc}", file=sys.stderr)
             failed.append(s)

@@ -136,10 +136,15 @@ def load_results(section, mode="paper", root=None):
 
 
 def savefig(fig, section, name, mode, root=None):
-    """Save a figure as ``<section>-<name>.pdf`` and ``.png`` in the mode's figure folder."""
+    """Save a figure as ``<section>-<name>.pdf`` and ``.png`` in the mode's figure folder,
+    each written to a temporary file of this process and renamed into place (a reader
+    never sees half a figure)."""
     d = folders(mode, root)["figures"]
     stem = d / f"{section}-{name}"
-    # no creation date in the PDF: an unchanged figure gives an unchanged file
-    fig.savefig(stem.with_suffix(".pdf"), bbox_inches="tight", metadata={"CreationDate": None})
-    fig.savefig(stem.with_suffix(".png"), dpi=150, bbox_inches="tight")
+    for suffix, kw in ((".pdf", {"metadata": {"CreationDate": None}}), (".png", {"dpi": 150})):
+        # no creation date in the PDF: an unchanged figure gives an unchanged file
+        final = stem.with_suffix(suffix)
+        tmp = d / f".{final.name}.{os.getpid()}.tmp"
+        fig.savefig(tmp, format=suffix[1:], bbox_inches="tight", **kw)
+        os.replace(tmp, final)
     return stem.with_suffix(".png")

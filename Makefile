@@ -27,7 +27,7 @@ comma := ,
 # numba's on-disk cache lives in ~/.cache/hy51lib/numba/<hash of every package source>,
 # so every run after the first skips compilation and an edited source recompiles.
 
-.PHONY: all venv test test-fast figures figures-quick report bench html test-html lock clean distclean help
+.PHONY: all venv test test-fast figures figures-quick report verify verify-ci bench html test-html lock clean distclean help
 
 help:
 	@echo "make figures        every notebook at paper fidelity (rewrites figures/, results/paper/, REPRODUCTION.md)"
@@ -36,6 +36,8 @@ help:
 	@echo "make test-fast      unit tests only (no notebooks, no slow tests)"
 	@echo "make bench          benchmarks, as ratios against heyoka.py / scipy in one process"
 	@echo "make report         regenerate REPRODUCTION.md from results/paper"
+	@echo "make verify         compare results/paper (or DIR=...) with the committed run, key by key"
+	@echo "make verify-ci      compare results/ci (from make test) with the committed CI reference"
 	@echo "make html           the HTML book in _build/html, from the committed notebooks (no re-execution)"
 	@echo "make test-html      open every page of the book in headless Chromium and check it"
 	@echo "make lock           regenerate the lock files in requirements/ (exact versions and hashes)"
@@ -73,6 +75,14 @@ figures-quick: $(FIG_STAMP)
 
 report: $(FIG_STAMP)
 	$(BIN)/python -m hy51lib.publish.pipeline report
+
+# did a rerun reproduce the committed run?  identical / within interval / differs, per key
+DIR ?= results/paper
+verify: $(FIG_STAMP)
+	$(BIN)/python -m hy51lib.publish.verify $(DIR)
+
+verify-ci: $(FIG_STAMP)
+	$(BIN)/python -m hy51lib.publish.verify results/ci --reference reference/ci
 
 bench: $(TEST_STAMP)
 	@for f in benchmarks/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done

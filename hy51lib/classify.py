@@ -8,8 +8,19 @@ The kinds (paper §4):
 * **switching** — ω_ap nearly constant, θ_ap mod π cycles through P > 1 values,
   P orbits per cycle; the mean spin is p/f n with f > 2 (e.g. 4169:4).
 * **jumping** — θ_ap mod π nearly constant, ω_ap alternating between two levels
-  on consecutive orbits, each level off the commensurability by a finite amount.
-* **chaotic** — anything else (ω wanders beyond the band, or θ_ap does not cluster).
+  on consecutive orbits, each level off the commensurability by a finite amount: the
+  period-2 orbit born where a κ:2 centre period-doubled (its one-orbit trace passed
+  −2), around the old centre's mean spin (958.5 n = 1917:2 for the paper's Fig. 7).
+* **unstable-centre** — what the rules above would call regular, where the caller
+  has found the periodic centre of that resonance unstable (``centre_trace``,
+  |trace J| >= 2 by direct integration: ``islands.symmetric_center``): no island
+  surrounds a hyperbolic or period-doubled centre, so the state is not a resonance of
+  that kind (the label says which: trace > 2 hyperbolic, < −2 period-doubled).
+* **quasi-periodic** — ω_ap stays in the band but the mean spin is no p/q (or θ_ap
+  does not cluster), and frequency analysis finds an invariant curve
+  (``frequency.regular_by_frequency``: the rotation number and the main frequency of
+  the two halves agree): regular motion that is not a resonance.
+* **chaotic** — anything else (ω wanders beyond the band, or no order is found).
 
 The commensurability comes from the *mean rotation*, ⟨ω⟩/n = Δθ/(2π N) over N
 orbits of unwrapped θ, which is exact for a librating state; the aphelion spin
@@ -24,7 +35,20 @@ from fractions import Fraction
 import numpy as np
 
 __all__ = ["Classification", "classify", "commensurability", "orientation_of",
-           "circular_mean_mod_pi"]
+           "circular_mean_mod_pi", "KINDS", "centre_kind"]
+
+#: The kinds ``classify`` names.
+KINDS = ("regular", "switching", "jumping", "unstable-centre", "quasi-periodic", "chaotic")
+
+
+def centre_kind(trace):
+    """``"elliptic"`` (|trace| < 2: a stable centre, an island around it),
+    ``"hyperbolic"`` (trace >= 2) or ``"period-doubled"`` (trace <= −2) of a periodic
+    orbit from the trace of its Jacobian."""
+    t = float(trace)
+    if abs(t) < 2.0:
+        return "elliptic"
+    return "hyperbolic" if t >= 2.0 else "period-doubled"
 
 
 @dataclass(frozen=True)
@@ -34,7 +58,8 @@ class Classification:
     Attributes
     ----------
     kind : str
-        ``"regular"``, ``"switching"``, ``"jumping"`` or ``"chaotic"``.
+        ``"regular"``, ``"switching"``, ``"jumping"``, ``"unstable-centre"``,
+        ``"quasi-periodic"`` or ``"chaotic"`` (``KINDS``).
     orientation : str or None
         ``"aligned"``, ``"sidewise"`` or ``"oblique"`` (θ_ap mod π of regular and
         jumping states); None otherwise.
@@ -127,7 +152,7 @@ def _cycle(theta, period):
 
 def classify(theta_ap, omega_ap, theta_peri=None, omega_peri=None, *, band=2.0,
              max_order=8, theta_concentration=0.9, jump_ratio=8.0, jump_min=1e-3,
-             commensurability_tol=2e-3):
+             commensurability_tol=2e-3, centre_trace=None, frequency_check=True):
     """Name the kind of a sequence of aphelion states.
 
     Parameters
@@ -152,6 +177,13 @@ def classify(theta_ap, omega_ap, theta_peri=None, omega_peri=None, *, band=2.0,
         ... and exceeds this, units of n.
     commensurability_tol : float
         Tolerance on ⟨ω⟩/n of the p/q match.
+    centre_trace : float, optional
+        Trace of the one-orbit Jacobian of the resonance's periodic centre, when the
+        caller has found it (``islands.symmetric_center``): a state the rules call
+        regular is then ``"unstable-centre"`` unless |trace| < 2.
+    frequency_check : bool
+        Name ``"quasi-periodic"`` a state that stays in the band without a p/q lock
+        when frequency analysis finds it regular (needs >= 32 orbits).
 
     Returns
     -------
@@ -181,19 +213,33 @@ def classify(theta_ap, omega_ap, theta_peri=None, omega_peri=None, *, band=2.0,
 
     def verdict(kind, orient=None, **kw):
         label = kind if orient is None else f"{kind} {orient}"
+        if kind == "unstable-centre":
+            label = f"{orient} around a {details['centre']} centre"
+        locked = kind not in ("chaotic", "quasi-periodic")
         return Classification(kind=kind, orientation=orient, label=label,
-                              commensurability=comm if kind != "chaotic" else None,
-                              order=order if kind != "chaotic" else None,
+                              commensurability=comm if locked else None,
+                              order=order if locked else None,
                               mean_spin_n=mean_spin, omega_mean=float(np.mean(om)),
                               omega_spread=kw.pop("spread", spread),
                               theta_peri_cycle=peri_cycle, details=details, **kw)
+
+    def unlocked(reason):
+        """No p/q order: quasi-periodic if frequency analysis finds an invariant curve."""
+        details["reason"] = reason
+        if frequency_check and n_orb >= 32:
+            from .frequency import drift, regular_by_frequency
+            d = drift(th, om)
+            details.update({"rotation_drift": d.rotation_drift,
+                            "frequency_drift": d.frequency_drift})
+            if regular_by_frequency(d):
+                return verdict("quasi-periodic")
+        return verdict("chaotic")
 
     if excursion > band:
         details["reason"] = f"aphelion spin leaves the ±{band} n band"
         return verdict("chaotic")
     if frac is None:
-        details["reason"] = f"mean spin {mean_spin:.6f} n is no p/q with q <= {max_order}"
-        return verdict("chaotic")
+        return unlocked(f"mean spin {mean_spin:.6f} n is no p/q with q <= {max_order}")
     # Rotation per orbit mod pi decides the theta cycle: (2 p / q) half-turns per orbit.
     p, q = frac
     period = q // math.gcd(2 * p, q)
@@ -204,8 +250,7 @@ def classify(theta_ap, omega_ap, theta_peri=None, omega_peri=None, *, band=2.0,
         if tp.size >= period:
             peri_cycle = tuple(_cycle(tp, period)[0])
     if rmin < theta_concentration:
-        details["reason"] = f"θ_ap mod π does not cluster (R = {rmin:.3f})"
-        return verdict("chaotic")
+        return unlocked(f"θ_ap mod π does not cluster (R = {rmin:.3f})")
     if period > 1:
         return verdict("switching", theta_cycle=tuple(means),
                        offset_from_commensurability=float(np.mean(om)) - p / q)
@@ -222,5 +267,12 @@ def classify(theta_ap, omega_ap, theta_peri=None, omega_peri=None, *, band=2.0,
         return verdict("jumping", orient, omega_levels=(hi, lo), theta_cycle=(means[0],),
                        offset_from_commensurability=hi - p / q,
                        spread=float(max(np.ptp(even), np.ptp(odd))))
+    if centre_trace is not None:
+        ck = centre_kind(centre_trace)
+        details.update({"centre_trace": float(centre_trace), "centre": ck})
+        if ck != "elliptic":
+            details["reason"] = f"its {comm} centre is {ck} (trace {float(centre_trace):.4g})"
+            return verdict("unstable-centre", orient, theta_cycle=(means[0],),
+                           offset_from_commensurability=float(np.mean(om)) - p / q)
     return verdict("regular", orient, theta_cycle=(means[0],),
                    offset_from_commensurability=float(np.mean(om)) - p / q)

@@ -437,6 +437,46 @@ def symmetric_center(theta_a, omega_guess, body=HY51, *, half_range=0.2, xtol=1e
             "commensurability": _fr_str(fr), "trace": trace, "elliptic": abs(trace) < 2.0}
 
 
+def resonance_centre(c, body=HY51, *, half_range=0.2, rtol=planar.DEFAULT_RTOL,
+                     atol=planar.DEFAULT_ATOL):
+    """The periodic centre of the κ:1 or κ:2 resonance a classification names.
+
+    For a state that ``classify`` calls regular or jumping (or that a caller may call
+    so), aligned or sidewise, with a period-1 θ_ap cycle, the centre is the symmetric
+    periodic point on its orientation's symmetry line (θ_ap = 0 or π/2) nearest its
+    mean aphelion spin (``symmetric_center``).  Its trace decides what the state is
+    (``classify.centre_kind``): an elliptic centre has an island (a resonance); a
+    period-doubled one has the period-2 orbit of a jumping resonance around it; a
+    hyperbolic one has neither.
+
+    Parameters
+    ----------
+    c : classify.Classification
+    body : Body
+    half_range : float
+        Search half-width around the state's mean aphelion spin, units of n.
+
+    Returns
+    -------
+    dict or None
+        ``symmetric_center``'s dict plus ``centre`` (``classify.centre_kind``); None
+        when the classification has no such centre (another kind, an oblique
+        orientation, a longer cycle) or none lies within ``half_range``.
+    """
+    from .classify import centre_kind
+    if c.kind not in ("regular", "jumping", "unstable-centre") or c.order not in (1, 2) or \
+            c.orientation not in ("aligned", "sidewise"):
+        return None
+    line = 0.0 if c.orientation == "aligned" else math.pi / 2
+    try:
+        out = symmetric_center(line, c.omega_mean, body, half_range=half_range, rtol=rtol,
+                               atol=atol)
+    except RuntimeError:          # no symmetric periodic point that close
+        return None
+    out["centre"] = centre_kind(out["trace"])
+    return out
+
+
 def _one_orbit_trace(theta_a, w, body, rtol, atol, eps=1e-6):
     """Trace of the Jacobian of the one-orbit map at (theta_a, w), central differences."""
     p = planar.kernel_params(body)

@@ -86,3 +86,38 @@ def test_orientation_helpers():
     assert min(m, math.pi - m) < 1e-12 and r > 0.999
     assert classify.commensurability(963.5) == (1927, 2)
     assert classify.commensurability(963.5001, tol=1e-5) is None
+
+
+# --------------------------------------------------------------------- new kinds
+
+def test_an_invariant_curve_without_resonance_is_quasi_periodic():
+    """A slowly rotating body on a moderately eccentric orbit (e = 0.5, σ = 0.02) at
+    0.11-0.13 n: ω stays within ±0.03 n with no p/q lock; the rotation number and main
+    frequency of the two halves agree to ~1e-12 and ~1e-9 (an invariant curve), so it
+    is quasi-periodic, not chaotic.  From 3.3 n the same body wanders: chaotic."""
+    from hy51lib import Body
+    body = Body(e=0.5, period=365.25, sigma=0.02)
+    for w0 in (0.11, 0.13):
+        th, om = planar.aphelion_section(0.3, w0, 400, body)
+        c = classify.classify(th, om, theta_concentration=0.5)
+        assert c.kind == "quasi-periodic" and c.commensurability is None
+        assert c.details["rotation_drift"] < 1e-10 and c.details["frequency_drift"] < 1e-7
+    th, om = planar.aphelion_section(0.3, 3.3, 400, body)
+    assert classify.classify(th, om, theta_concentration=0.5).kind == "chaotic"
+    th, om = planar.aphelion_section(0.3, 0.13, 400, body)
+    assert classify.classify(th, om, theta_concentration=0.5, frequency_check=False).kind == "chaotic"
+
+
+def test_a_regular_state_around_an_unstable_centre_is_not_regular():
+    """The caller's centre decides: elliptic keeps "regular", a trace beyond ±2 makes the
+    same sequence "unstable-centre", labelled by the kind of centre."""
+    k = np.arange(201)
+    th = 2 * np.pi * 963.5 * k + math.pi / 2 + 0.01 * np.sin(0.7 * k)
+    om = 963.5 + 0.01 * np.cos(0.7 * k)
+    assert classify.classify(th, om).kind == "regular"
+    assert classify.classify(th, om, centre_trace=1.2).kind == "regular"
+    c = classify.classify(th, om, centre_trace=-2.4)
+    assert c.kind == "unstable-centre" and c.commensurability == "1927:2"
+    assert c.label == "sidewise around a period-doubled centre"
+    assert classify.classify(th, om, centre_trace=3.0).label == "sidewise around a hyperbolic centre"
+    assert classify.centre_kind(-2.0) == "period-doubled" and classify.centre_kind(1.999) == "elliptic"

@@ -237,3 +237,25 @@ def test_apply_centre_names_a_period_doubled_island_jumping():
     assert not catalogue.apply_centre(rows[0], dict(centre, commensurability="959:1"), recs, 0.05)
     assert not catalogue.apply_centre(rows[0], dict(centre, omega=959.5), recs, 0.05)
     assert rows[0]["kind"] == "regular" and rows[0]["trace"] is None
+
+
+def test_resonance_centre_tells_stable_from_period_doubled():
+    """Of the sidewise κ:2 resonances of Figs. 2 and 7: 963.5 n (1927:2, the paper's
+    lowest high-spin end state) has an elliptic centre (trace −1.985); the jumping
+    resonance's levels straddle the period-doubled centre 958.4998 n (1917:2, trace
+    −2.17); a state the sequence calls regular at 955.5 n sits on a period-doubled
+    centre too (trace −2.29), so it is no island.  A chaotic state has no centre."""
+    from hy51lib import classify as cl
+    got = {}
+    for w0 in (963.5, 958.57923, 955.5):
+        th, om = planar.aphelion_section(math.pi / 2, w0, 200, HY51)
+        c = cl.classify(th, om, theta_concentration=0.5)
+        r = islands.resonance_centre(c, HY51)
+        got[w0] = (c.kind, r["commensurability"], round(r["omega"], 3), r["trace"], r["centre"])
+    assert got[963.5][:3] == ("regular", "1927:2", 963.5) and got[963.5][4] == "elliptic"
+    assert -1.999 < got[963.5][3] < -1.95
+    assert got[958.57923][:3] == ("jumping", "1917:2", 958.5)
+    assert got[958.57923][4] == "period-doubled" and got[958.57923][3] < -2.1
+    assert got[955.5][4] == "period-doubled" and got[955.5][3] < -2.2
+    th, om = planar.aphelion_section(0.3, 300.0, 50, HY51)
+    assert islands.resonance_centre(cl.classify(th, om), HY51) is None

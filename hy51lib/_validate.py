@@ -10,7 +10,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["check_finite", "check_n_orbits", "check_body", "check_tol", "check_flag",
+__all__ = ["check_finite", "check_n_orbits", "check_tol", "check_flag",
            "check_vec3", "check_choice", "check_seed", "check_threshold", "check_start",
            "check_int", "check_real", "with_defaults"]
 
@@ -40,18 +40,6 @@ def check_n_orbits(n_orbits, name="n_orbits", minimum=0):
     if n_orbits < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {n_orbits}")
     return n_orbits
-
-
-def check_body(body, *, moments=False):
-    """Return ``body`` if it is a ``hy51lib.Body`` (with principal moments when
-    ``moments``), else raise ``ValueError``."""
-    from .body import Body  # body.py imports this module
-    if not isinstance(body, Body):
-        raise ValueError(f"body must be a hy51lib.Body, got {type(body).__name__}")
-    if moments and body.moments is None:
-        raise ValueError("body must have principal moments (A, B, C) for the 3D model "
-                         "(e.g. hy51lib.HY51_3D), got moments=None")
-    return body
 
 
 def check_tol(rtol, atol):

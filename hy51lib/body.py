@@ -14,7 +14,7 @@ import numpy as np
 
 from ._validate import check_finite
 
-__all__ = ["Body", "HY51", "HY51_3D", "moments_from_ratios"]
+__all__ = ["Body", "HY51", "HY51_3D", "moments_from_ratios", "check_body"]
 
 DAYS_PER_YEAR = 365.25
 
@@ -175,6 +175,17 @@ class Body:
     def planar_params(self) -> np.ndarray:
         """Kernel parameter vector ``[e, sigma]`` of the planar equations (float64, shape (2,))."""
         return np.array([self.e, self.sigma], dtype=np.float64)
+
+
+def check_body(body, *, moments=False):
+    """Return ``body`` if it is a ``Body`` (with principal moments when ``moments``), else
+    raise ``ValueError``."""
+    if not isinstance(body, Body):
+        raise ValueError(f"body must be a hy51lib.Body, got {type(body).__name__}")
+    if moments and body.moments is None:
+        raise ValueError("body must have principal moments (A, B, C) for the 3D model "
+                         "(e.g. hy51lib.HY51_3D), got moments=None")
+    return body
 
 
 #: 2006 HY51 with the planar runs' triaxiality (docs/physics.md).

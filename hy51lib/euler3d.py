@@ -63,8 +63,8 @@ import math
 
 import numpy as np
 
-from ._validate import check_body, check_finite, check_flag, check_n_orbits, check_tol, check_vec3
-from .body import HY51_3D
+from ._validate import check_finite, check_flag, check_n_orbits, check_tol, check_vec3
+from .body import HY51_3D, check_body
 from .core.dop853 import STATUS_OK, status_message
 from .core.euler3d import MAX_STEPS_PER_STOP, euler3d_rhs, integrate_stops_3d
 

@@ -53,10 +53,10 @@ import math
 
 import numpy as np
 
-from ._validate import (check_body, check_choice, check_finite, check_n_orbits, check_seed, check_start,
+from ._validate import (check_choice, check_finite, check_n_orbits, check_seed, check_start,
                         check_threshold, check_tol)
 from .bisect import bisect_boundary
-from .body import HY51, Body
+from .body import HY51, Body, check_body
 from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
 from . import planar
 from .core.taylor_tangent import DEFAULT_TOL as _TAYLOR_TANGENT_TOL

@@ -48,9 +48,9 @@ from fractions import Fraction
 import numpy as np
 
 from . import planar
-from ._validate import check_body, check_finite, check_n_orbits
+from ._validate import check_finite, check_n_orbits
 from .bisect import ray_boundary
-from .body import HY51
+from .body import HY51, check_body
 from .classify import classify
 from .core.dop853 import STATUS_OK, status_message
 from .core.track import peri_angle, track_kernel

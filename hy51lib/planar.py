@@ -25,8 +25,8 @@ import math
 
 import numpy as np
 
-from ._validate import check_body, check_choice, check_finite, check_n_orbits, check_tol
-from .body import HY51
+from ._validate import check_choice, check_finite, check_n_orbits, check_tol
+from .body import HY51, check_body
 from .core import kepler, taylor
 from .core.dop853 import STATUS_OK, status_message
 from .core.planar import (MAX_PHASE_PER_STEP, MAX_STEPS_PER_ORBIT, integrate_stops,

@@ -50,8 +50,7 @@ import numpy as np
 
 from .. import planar
 from .._memory import on_huge_pages
-from .._validate import check_body
-from ..body import HY51, Body
+from ..body import HY51, Body, check_body
 from ..core.bspline import (HEADER, bspline_replay, bspline_walk, coefficients, eval_many,
                             fill_row)
 from ..core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message

@@ -13,8 +13,7 @@ import math
 import numpy as np
 
 from .. import planar
-from .._validate import check_body
-from ..body import HY51
+from ..body import HY51, check_body
 from ..core.bspline import direct_many
 from ..core.dop853 import STATUS_OK, status_message
 

@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import planar
-from .._validate import check_body, check_finite, check_tol
+from .._validate import check_finite, check_tol
+from ..body import check_body
 from ..core.detector import REASONS as _WALK_REASONS
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..core.ode import REASON_ODE_FAILED, ode_replay, ode_walk

@@ -86,8 +86,8 @@ import numpy as np
 
 from .. import planar
 from .._memory import on_huge_pages
-from .._validate import check_body, check_finite, check_n_orbits, check_tol
-from ..body import HY51
+from .._validate import check_finite, check_n_orbits, check_tol
+from ..body import HY51, check_body
 from ..core.detector import phis_of
 from ..core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
 from ..core.published import (fitpack_replay, fitpack_walk, reciprocals, spline_eval,

@@ -112,7 +112,6 @@ n_workers = 0                   # 0: all cores
 
 # %%
 from hy51lib.studies import captures as study
-from hy51lib.studies import refinement as rf
 
 # every parameter of the cell above, checked (type and range) before anything runs
 params = study.validate({name: globals()[name] for name in study.DEFAULTS})
@@ -355,7 +354,7 @@ print(report.text_table(dict(zip(names, rows)), cols))
 # for `arbiter_gali_orbits` orbits (regular if it stays above 1e-10), the ODE forward
 # and backward for `arbiter_ode_orbits` orbits; controls: the ODE from the state at
 # the capture onset, and the map from the declared state moved by 1e-10 n
-# (`hy51lib.studies.arbiter`).  Fractions carry Clopper–Pearson 95 % intervals.
+# (`hy51lib.studies.captures.arbiter`).  Fractions carry Clopper–Pearson 95 % intervals.
 # Every capture of every map is also continued on its own map for `continue_orbits`
 # more orbits (`escaped_after_capture_fraction`: the share that leaves its band; a
 # sticky episode ends, an attractor of the map does not).
@@ -387,7 +386,7 @@ plt.show()
 # ## 7. Stickiness of the area-preserving map
 # The map's first `stickiness_trials` walks again, from the same states for
 # `stickiness_orbits` orbits, the detector running along without ever stopping them
-# (`hy51lib.studies.stickiness`): the survival P(τ ≥ t) of the quiet runs (the spin
+# (`hy51lib.studies.captures.stickiness`): the survival P(τ ≥ t) of the quiet runs (the spin
 # inside the ±2 n band; Kaplan–Meier over log bins, the runs open at the end censored),
 # a power law fitted over `stickiness_fit_range` with a bootstrap interval over walks
 # (area-preserving maps: γ ≈ 1.4–2, Chirikov & Shepelyansky 1984, Cristadoro &
@@ -415,7 +414,7 @@ if S is not None:
 # If the captures are physics, a better map keeps them; if the map makes them, they
 # change as the map approaches the exact one.  The same first `refinement_trials`
 # trials, cut at `refinement_max_orbits` orbits, on four grids (`hy51lib.studies.
-# refinement`): the authors' nodes (0.26 n by π/150, their samples, our periodic
+# captures.grids`): the authors' nodes (0.26 n by π/150, their samples, our periodic
 # interpolant), ours with every other ω node, ours, and ours with twice the ω nodes
 # (only the new rows integrated); φ is not refined, since halving its nodes barely moves
 # the area error (§5).  On each grid both maps: the B-spline table and the
@@ -441,7 +440,7 @@ for ax, (x, y) in zip(axes, (("rms_high_n", "fraction_captured"), ("area_error_r
 axes[0].set_xlabel(r"RMS error of $d\omega$ above 800 n (n)")
 for ax in axes[1:]:
     ax.set_xlabel(r"area error at 950–1090 n, RMS of det $J$ − 1 (dimensionless)")
-handles = [matplotlib.lines.Line2D([], [], marker=m, ls="", color="0.3", label=rf.LABELS[g]) for g, m in MK.items()]
+handles = [matplotlib.lines.Line2D([], [], marker=m, ls="", color="0.3", label=study.LABELS[g]) for g, m in MK.items()]
 handles += [matplotlib.lines.Line2D([], [], color=c, label=f"{k} map") for k, c in (("B-spline", "tab:blue"), ("area-preserving", "tab:red"))]
 axes[0].legend(handles=handles, fontsize=7)
 fig.tight_layout()

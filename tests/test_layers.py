@@ -76,7 +76,7 @@ def test_the_walker_sees_imports():
     # The checker itself: a relative import two levels up and a lazy one are both seen.
     got = imports_of(PKG / "publish" / "report.py")
     assert "hy51lib.run.store" in got and "hy51lib.run.outputs" in got
-    assert "hy51lib.body" in imports_of(PKG / "_validate.py")      # lazy, inside a function
+    assert "hy51lib.run.ensemble" in imports_of(PKG / "maps" / "diagnostics.py")  # lazy
 
 
 @pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(PKG)))
@@ -92,6 +92,51 @@ def test_imports_only_go_down(path):
 def test_core_imports_only_core(path):
     bad = sorted(t for t in imports_of(path) if not t.startswith("hy51lib.core"))
     assert not bad, f"{module_name(path)} imports {bad}"
+
+
+def cycles(graph):
+    """The import cycles of ``graph`` ({module: modules it imports}): its strongly
+    connected components of more than one module, each sorted (Tarjan's algorithm)."""
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(out)
+
+
+def test_the_cycle_finder():
+    g = {"a": {"b"}, "b": {"c"}, "c": {"a", "d"}, "d": set(), "e": {"d", "f"}, "f": {"e"}}
+    assert cycles(g) == [["a", "b", "c"], ["e", "f"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_cycles():
+    # Every import counts, lazy ones inside functions too: a cycle hidden in a function
+    # is still two modules that cannot be understood (or moved) one without the other.
+    graph = {module_name(p): imports_of(p) - {module_name(p)} for p in SOURCES}
+    assert not cycles(graph), cycles(graph)
 
 
 def test_rank_assignment():

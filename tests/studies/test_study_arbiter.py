@@ -1,11 +1,11 @@
-"""hy51lib.studies.arbiter: the time-reversal symmetry it relies on, the decay law of
+"""hy51lib.studies.captures.arbiter: the time-reversal symmetry it relies on, the decay law of
 GALI(2), the exact binomial intervals, and the verdicts on known regular and chaotic
 states of 2006 HY51."""
 import numpy as np
 import pytest
 
 from hy51lib import HY51, planar
-from hy51lib.studies import arbiter
+from hy51lib.studies.captures import Run, arbiter
 
 
 @pytest.mark.parametrize("th0, w0, n, tol", [(0.1, 964.0, 30, 1e-8),   # in the island
@@ -73,8 +73,8 @@ def _toy_case(cache):
              "theta0": np.array([0.1, 0.2, 0.3]), "omega0": np.array([964.2, 963.0, 964.0]),
              "capture_orbit": np.array([3, -1, 2]),
              "last_omega": np.tile([963.9, 964.0, 964.1], (3, 1))}
-    kw = dict(n_captures=2, ode_orbits=15, gali_orbits=15, map_orbits=50, cache=cache,
-              n_workers=1)
+    kw = dict(n_captures=2, ode_orbits=15, gali_orbits=15, map_orbits=50,
+              run=Run(cache, 1))
     return m, walks, kw
 
 

@@ -1,5 +1,7 @@
 """hy51lib.studies.captures: parameter checks, the statistics of one ensemble, and a
 small end-to-end run on a real (direct-integration) table around the 964 n resonances."""
+import ast
+import dataclasses
 import math
 
 import numpy as np
@@ -9,6 +11,7 @@ from hy51lib import HY51, classify
 from hy51lib.studies import captures as study
 from hy51lib.maps.bspline import Table, build
 from hy51lib.maps.grid import Band, GridSpec
+from hy51lib.run import paths
 
 # --------------------------------------------------------------------------- validate
 
@@ -51,11 +54,46 @@ def test_validate_rejects(bad, name):
 
 def test_validate_defaults_and_normalisation():
     p = study.validate({})
-    assert p == study.validate(study.DEFAULTS)
-    assert p["max_orbits"] == 250_000_000 and p["n_trials"] == 512
+    assert p == study.validate(study.DEFAULTS) == study.Params()
+    assert p.max_orbits == 250_000_000 and p.n_trials == 512
     q = study.validate(dict(mode="ci", max_orbits=1e7, omega0_range=[0, 970]))
-    assert isinstance(q["max_orbits"], int) and q["omega0_range"] == [0.0, 970.0]
-    assert all(isinstance(x, float) for x in q["omega0_range"])
+    assert isinstance(q.max_orbits, int) and q.omega0_range == (0.0, 970.0)
+    assert all(isinstance(x, float) for x in q.omega0_range)
+    assert study.validate(q) is q
+
+
+def test_params_are_checked_whenever_made():
+    """A ``Params`` exists only checked: made directly or replaced, a bad value fails; an
+    unknown name given to ``validate`` lists the accepted ones."""
+    p = study.Params(mode="ci")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.n_trials = 3
+    with pytest.raises(ValueError, match="n_trials"):
+        dataclasses.replace(p, n_trials=0)
+    with pytest.raises(ValueError, match="refinement_trials"):
+        study.Params(refinement_trials=-1)
+    with pytest.raises(ValueError, match="allowed: .*'n_trials'"):
+        study.validate(dict(n_trails=5))
+    assert study.DEFAULTS["convergence_levels"][0] == [[2, 2, 2, 2], [1, 1, 1, 1]]
+
+
+def _parameters_cell(path):
+    """The assignments of the cell tagged ``parameters`` of a jupytext percent notebook."""
+    lines, inside = [], False
+    for line in path.read_text().splitlines():
+        if line.startswith("# %%"):
+            inside = 'tags=["parameters"]' in line
+        elif inside:
+            lines.append(line)
+    tree = ast.parse("\n".join(lines))
+    return {t.id: ast.literal_eval(node.value) for node in tree.body
+            if isinstance(node, ast.Assign) for t in node.targets}
+
+
+def test_the_notebook_parameters_are_the_defaults():
+    # the notebook's cell is what a reader edits; the defaults are what compute() takes
+    cell = _parameters_cell(paths.project_root() / "notebooks" / "captures.py")
+    assert cell == study.DEFAULTS
 
 
 # --------------------------------------------------------------------------- statistics
@@ -106,12 +144,24 @@ def test_statistics_against_hand_computation():
 def test_bootstrap_interval_covers_the_quantile():
     rng = np.random.default_rng(5)
     x = rng.exponential(1e6, 400)
-    lo, hi = study.bootstrap_ci(x, 0.5, 500, np.random.default_rng(1))
+    lo, hi = study.quantile_ci(x, 0.5, 500, np.random.default_rng(1))
     med = study.quantile(x, 0.5)
     assert lo < med < hi
     # half-width of a median of an exponential sample: ~ 1.96 * 1e6 / sqrt(400) ≈ 1e5
     assert 2e4 < (hi - lo) / 2 < 3e5
-    assert study.bootstrap_ci(np.zeros(0), 0.5, 10, np.random.default_rng(1)) == [None, None]
+    assert study.quantile_ci(np.zeros(0), 0.5, 10, np.random.default_rng(1)) == [None, None]
+
+
+def test_one_bootstrap_for_every_interval():
+    """The intervals of a quantile and of several statistics at once are one resampling:
+    the same generator state gives the same draws, in the same order."""
+    x = np.random.default_rng(2).exponential(1.0, 50)
+    both = study.bootstrap(lambda i: [np.quantile(x[i], 0.5, method="inverted_cdf"),
+                                      np.mean(x[i] > 1.0)], x.size, 300,
+                           np.random.default_rng(4))
+    assert both[0] == study.quantile_ci(x, 0.5, 300, np.random.default_rng(4))
+    lo, hi = both[1]
+    assert lo < np.mean(x > 1.0) < hi
 
 
 # --------------------------------------------------------------------------- end to end
@@ -261,8 +311,8 @@ def test_small_run_science(run):
 def test_walks_independent_of_workers_and_cache(run, tmp_path):
     res, table = run
     p = study.validate(SMALL)
-    a = study.run_walks(table, 4, 300_000, p, tmp_path / "a", 1)
-    b = study.run_walks(table, 4, 300_000, p, tmp_path / "b", 2)
+    a = study.run_walks(table, 4, 300_000, p, study.Run(tmp_path / "a", 1))
+    b = study.run_walks(table, 4, 300_000, p, study.Run(tmp_path / "b", 2))
     for k in ("theta", "omega", "n_orbits", "capture_orbit", "last_omega"):
         np.testing.assert_array_equal(a[k], b[k])
         np.testing.assert_array_equal(a[k], res["walks"][k][:4])
@@ -280,7 +330,7 @@ def test_compute_rejects_a_foreign_table(tmp_path, monkeypatch):
 
 def test_small_run_refinement(run):
     """The refinement sequence: every (grid, map) row; the rows of the table reuse the
-    ensembles (the same statistics as ``truncated_summary`` of them); the dω error falls
+    ensembles (the same statistics as their ``cut``); the dω error falls
     with the ω step and the area-preserving maps keep det J = 1 above their
     seam on every grid (measured RMS of det J − 1: 2e-4 on the B-spline maps, 5e-5 to
     7e-5 on the area-preserving ones, from the 5 % of the points below the seam)."""
@@ -289,14 +339,15 @@ def test_small_run_refinement(run):
     assert [(r["grid"], r["kind"]) for r in rows] == [
         (g, k) for g in ("published", "coarse", "table", "fine") for k in ("bspline", "symplectic")]
     by = {(r["grid"], r["kind"]): r for r in rows}
-    ref = study.truncated_summary(res["walks"], 4, 300_000, 0.5, 100.0)
+    p = study.validate(SMALL)
+    ref = study.cut(res["walks"], 4, 300_000, p)
     t = by[("table", "bspline")]
     assert t["reused"] and not by[("coarse", "bspline")]["reused"]
-    assert t["fraction_captured"] == ref["fraction_captured"]
-    assert t["capture_orbits_q50"] == ref["capture_q50"]
-    assert t["regular_fraction"] == ref["regular_fraction"]
-    assert by[("table", "symplectic")]["fraction_captured"] == study.truncated_summary(
-        res["maps"]["symplectic"]["walks"], 4, 300_000, 0.5, 100.0)["fraction_captured"]
+    assert t["fraction_captured"] == ref["captured"].mean()
+    assert t["capture_orbits_q50"] == study.quantile(ref["onset"], 0.5)
+    assert t["regular_fraction"] == np.mean(ref["kind"] == "regular")
+    assert by[("table", "symplectic")]["fraction_captured"] == study.cut(
+        res["maps"]["symplectic"]["walks"], 4, 300_000, p)["captured"].mean()
     for r in rows:
         lo, hi = r["fraction_captured_ci"]
         assert lo <= r["fraction_captured"] <= hi
@@ -328,14 +379,14 @@ def test_a_resumed_ensemble_times_only_the_trials_it_walked(tmp_path, toy_table)
     m = toy_table
     p = study.validate(dict(mode="ci", group_size=2, quiet_orbits=100, omega0_range=[60.0, 150.0],
                             keep=8))
-    first = study.run_walks(m, 6, 20_000, p, tmp_path, 2)
+    first = study.run_walks(m, 6, 20_000, p, study.Run(tmp_path, 2))
     assert first["walked_here"].all() and first["untimed_groups"] == 0
     assert first["task_seconds"] > 0
     (memo,) = tmp_path.glob("captures-ensemble-*.npz")
     memo.unlink()
     (ck,) = [d for d in (tmp_path / "checkpoints").iterdir()]
     (ck / "batch-000001.pkl").unlink()              # group 1 (trials 2, 3) is walked again
-    again = study.run_walks(m, 6, 20_000, p, tmp_path, 2)
+    again = study.run_walks(m, 6, 20_000, p, study.Run(tmp_path, 2))
     assert again["walked_here"].tolist() == [False, False, True, True, False, False]
     for k in ("theta", "omega", "n_orbits", "capture_orbit"):
         assert np.array_equal(again[k], first[k])

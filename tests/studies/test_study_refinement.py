@@ -1,4 +1,5 @@
-"""studies.refinement: the bootstrap summary, the published-grid table, convergence."""
+"""studies.captures.grids (the refinement sequence): the bootstrap summary, the
+published-grid table, convergence."""
 import math
 
 import numpy as np
@@ -6,7 +7,8 @@ import pytest
 
 from hy51lib import HY51
 from hy51lib.maps import grid, published
-from hy51lib.studies import captures, refinement as rf
+from hy51lib.studies import captures
+from hy51lib.studies.captures import grids as rf
 
 P = captures.validate({})
 

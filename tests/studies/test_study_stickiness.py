@@ -1,11 +1,12 @@
-"""Stickiness statistics (studies.stickiness): survival, power law, the walks' check."""
+"""Stickiness statistics (studies.captures.stickiness): survival, power law, the walks' check."""
 import math
 
 import numpy as np
 import pytest
 
 from hy51lib import fastmap
-from hy51lib.studies import stickiness as st
+from hy51lib.studies.captures import Run
+from hy51lib.studies.captures import stickiness as st
 
 
 def _binned(lengths, per_decade=10, n_bins=90):
@@ -62,7 +63,7 @@ def test_stickiness_checks_its_walks_against_the_ensemble(toy_table):
     det, walks = _ensemble(m, 500, 6)
     kw = dict(n_walks=6, n_orbits=40_000, detector=det, quiets=(50, 500, 5000),
               fit_range=(2.0, 1e3), n_bootstrap=50, ensemble_quiet=500,
-              ensemble_orbits=40_000, n_workers=2)
+              ensemble_orbits=40_000, run=Run(n_workers=2))
     out = st.stickiness(m, walks, **kw)
     assert out["ensemble_checked"] == 6 and out["ensemble_mismatches"] == 0
     assert out["runs"] > 1000 and out["per_quiet"][0]["quiet"] == 50
@@ -82,7 +83,8 @@ def test_a_longer_ensemble_checks_the_declarations(toy_table):
     m = toy_table
     det, walks = _ensemble(m, 100, 8)
     kw = dict(n_walks=8, n_orbits=15_000, detector=det, quiets=(50, 100), fit_range=(2.0, 1e3),
-              n_bootstrap=20, ensemble_quiet=100, ensemble_orbits=40_000, n_workers=2)
+              n_bootstrap=20, ensemble_quiet=100, ensemble_orbits=40_000,
+              run=Run(n_workers=2))
     out = st.stickiness(m, walks, **kw)
     cap = walks["reason"] == "captured"
     early = cap & (walks["n_orbits"] <= 15_000)

@@ -39,10 +39,11 @@ import time
 
 import numpy as np
 
-from .. import HY51, fastmap, gali, planar
-from .._validate import check_int, check_real
-from ..core.dop853 import INTEGRATOR_VERSION
-from ..run import ensemble, paths, store
+from ... import HY51, fastmap, gali, planar
+from ..._validate import check_int, check_real
+from ...core.dop853 import INTEGRATOR_VERSION
+from ...run import ensemble, paths, store
+from .params import Run
 
 __all__ = ["VERSION", "leave_orbit", "decay_law", "reverse", "gali_task", "band_task", "select",
            "onset_states", "map_control", "arbiter", "clopper_pearson"]
@@ -172,15 +173,14 @@ def clopper_pearson(k, n, level=0.95):
 
 
 def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits=2000,
-            threshold=1e-10, map_orbits=1_000_000, band_n=2.0, n_examples=3, cache=None,
-            n_workers=None):
+            threshold=1e-10, map_orbits=1_000_000, band_n=2.0, n_examples=3, run=Run()):
     """The ODE's verdict on the first ``n_captures`` captures of an ensemble on ``table``.
 
     Parameters
     ----------
     table : fast map (``fastmap.KINDS``)
     walks : dict of ndarray
-        A packed ensemble (``captures.pack``): ``reason``, ``theta``, ``omega``,
+        A packed ensemble (``walks.pack``): ``reason``, ``theta``, ``omega``,
         ``theta0``, ``omega0``, ``capture_orbit``, ``last_omega``.
     body : Body
     n_captures : int
@@ -195,10 +195,11 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
         The detector's half-width (n): the band is the map's last spins ± this.
     n_examples : int
         Captures whose forward ODE spins are returned for the figure.
-    cache : path, optional
-        Memoise there (``run.store.memo``: the band runs and GALI(2) apart, each keyed by
-        what it reads), and checkpoint every finished capture in its ``checkpoints/``
-        folder meanwhile (an interrupted run resumes).
+    run : Run
+        Workers and executor of the integrations; with ``run.cache``, memoise there
+        (``run.store.memo``: the band runs and GALI(2) apart, each keyed by what it
+        reads), and checkpoint every finished capture in its ``checkpoints/`` folder
+        meanwhile (an interrupted run resumes).
 
     Returns
     -------
@@ -237,8 +238,8 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
     # one capture per batch, checkpointed beside the memo: a killed run (hours for 48
     # high-spin captures) resumes with every finished capture
     def ck(key, part):
-        return {} if cache is None else dict(
-            checkpoint_dir=paths.checkpoint_folder(cache), batch_size=1,
+        return {} if run.cache is None else dict(
+            checkpoint_dir=paths.checkpoint_folder(run.cache), batch_size=1,
             job_key=dict(key, part=part))
 
     def run_ode():
@@ -247,14 +248,15 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
         res = ensemble.run_tasks(
             band_task, [(float(th[j]), float(om[j]), float(lo[j]), float(hi[j]), ode_orbits,
                          body, True, j < n_examples) for j in range(idx.size)],
-            n_workers=n_workers, desc=f"ODE band runs of {idx.size} {table.kind} captures",
-            timing=tm, **ck(key_ode, "captures"))
+            executor=run.executor, n_workers=run.n_workers,
+            desc=f"ODE band runs of {idx.size} {table.kind} captures", timing=tm,
+            **ck(key_ode, "captures"))
         th_on, om_on = onset_states(table, walks, idx)
         ctl = ensemble.run_tasks(
             band_task, [(float(th_on[j]), float(om_on[j]), float(lo[j]), float(hi[j]),
                          ode_orbits, body, False, False) for j in range(idx.size)],
-            n_workers=n_workers, desc="ODE from the capture onsets", timing=tm_on,
-            **ck(key_ode, "onsets"))
+            executor=run.executor, n_workers=run.n_workers,
+            desc="ODE from the capture onsets", timing=tm_on, **ck(key_ode, "onsets"))
         mc = map_control(table, th, om, lo, hi, map_orbits) if idx.size else np.zeros(0, bool)
         return {"trial": walks["trial"][idx] if "trial" in walks else idx,
                 "leave_forward": np.array([r["leave_forward"] for r in res], dtype=np.int64),
@@ -277,8 +279,9 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
         res = ensemble.run_tasks(
             gali_task, [(float(th[j]), float(om[j]), gali_orbits, threshold, body)
                         for j in range(idx.size)],
-            n_workers=n_workers, desc=f"GALI(2) of {idx.size} {table.kind} captures",
-            timing=tm, **ck(key_gali, "gali"))
+            executor=run.executor, n_workers=run.n_workers,
+            desc=f"GALI(2) of {idx.size} {table.kind} captures", timing=tm,
+            **ck(key_gali, "gali"))
         return {"gali_count": np.array([r["gali_count"] for r in res], dtype=np.int64),
                 "gali_reached": np.array([r["gali_reached"] for r in res], dtype=bool),
                 "law": np.array([r["law"] for r in res]),
@@ -286,11 +289,11 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
                 "seconds": time.perf_counter() - t0,
                 "task_seconds": tm.get("task_seconds", 0.0), "resumed": tm.get("resumed", 0)}
 
-    if cache is None:
+    if run.cache is None:
         d_ode, d_gali = run_ode(), run_gali()
     else:
-        d_ode = store.memo(cache, f"arbiter-{table.kind}-ode", key_ode, run_ode)
-        d_gali = store.memo(cache, f"arbiter-{table.kind}-gali", key_gali, run_gali)
+        d_ode = store.memo(run.cache, f"arbiter-{table.kind}-ode", key_ode, run_ode)
+        d_gali = store.memo(run.cache, f"arbiter-{table.kind}-gali", key_gali, run_gali)
     d = {**d_gali, **d_ode}
     # both parts' times; NaN in a part means "not timed apart" (its time is in the
     # other's), and memos older than a field lack it

@@ -1,4 +1,4 @@
-"""Stickiness of a fast map's captures (§2, part 5): how long quiet runs last.
+"""Stickiness of a fast map's captures (§2): how long quiet runs last.
 
 On an area-preserving map a chaotic orbit cannot enter an island; it can only stick to
 its edge, and the time it stays near the edge has a power-law distribution: the
@@ -34,9 +34,10 @@ import time
 
 import numpy as np
 
-from .. import fastmap
-from .._validate import check_int, check_real
-from ..run import ensemble, paths, store
+from ... import fastmap
+from ..._validate import check_int, check_real
+from ...run import ensemble, paths, store
+from .params import Run
 
 __all__ = ["VERSION", "sticky_task", "survival", "power_law_fit", "stickiness"]
 
@@ -103,14 +104,14 @@ def power_law_fit(t, s, lo, hi):
 
 def stickiness(m, walks, *, n_walks, n_orbits, detector, quiets=(20_000, 200_000, 2_000_000),
                fit_range=(1e2, 1e7), per_decade=10, n_decades=9, n_bootstrap=2000,
-               ensemble_quiet=None, ensemble_orbits=None, cache=None, n_workers=None):
+               ensemble_quiet=None, ensemble_orbits=None, run=Run()):
     """The stickiness statistics of the first ``n_walks`` walks of an ensemble on ``m``.
 
     Parameters
     ----------
     m : fast map (``fastmap.check_map``)
     walks : dict of ndarray
-        The ensemble (``captures.pack``): ``theta0``, ``omega0``, ``reason``,
+        The ensemble (``walks.pack``): ``theta0``, ``omega0``, ``reason``,
         ``n_orbits``, ``capture_orbit``, ``omega`` (its initial states are walked again).
     n_walks, n_orbits : int
         Walks (>= 1; at most the ensemble's) and orbits of each (>= 1).
@@ -128,8 +129,9 @@ def stickiness(m, walks, *, n_walks, n_orbits, detector, quiets=(20_000, 200_000
         The ensemble's own threshold and orbits: where the threshold is one here and
         the ensemble walked at least ``n_orbits``, the walks are checked against it
         (declarations; final states too when the orbits are equal).
-    cache : path, optional
-        Memoise there (``run.store.memo``).
+    run : Run
+        Workers and executor of the walks; with ``run.cache``, memoise there
+        (``run.store.memo``) and checkpoint every finished walk meanwhile.
 
     Returns
     -------
@@ -155,20 +157,21 @@ def stickiness(m, walks, *, n_walks, n_orbits, detector, quiets=(20_000, 200_000
                quiets=quiets, per_decade=per_decade, n_decades=n_decades,
                walker=m.ensemble_key())
 
-    def run():
+    def walk():
         t0 = time.perf_counter()
         tasks = [(m, float(th0[i]), float(w0[i]), n_orbits, detector, tuple(quiets),
                   per_decade, n_decades) for i in range(n_walks)]
         # one walk per batch, checkpointed beside the memo: an interrupted run resumes
-        ck = None if cache is None else dict(checkpoint_dir=paths.checkpoint_folder(cache),
-                                             job_key=key)
-        res = ensemble.run_tasks(sticky_task, tasks, n_workers=n_workers, batch_size=1,
-                                 desc=f"quiet runs of {n_walks} {m.kind} walks", **(ck or {}))
+        ck = {} if run.cache is None else dict(checkpoint_dir=paths.checkpoint_folder(run.cache),
+                                               job_key=key)
+        res = ensemble.run_tasks(sticky_task, tasks, executor=run.executor,
+                                 n_workers=run.n_workers, batch_size=1,
+                                 desc=f"quiet runs of {n_walks} {m.kind} walks", **ck)
         out = {k: np.array([r[k] for r in res]) for k in res[0]}
         out["seconds"] = time.perf_counter() - t0
         return out
 
-    d = run() if cache is None else store.memo(cache, f"stickiness-{m.kind}", key, run)
+    d = walk() if run.cache is None else store.memo(run.cache, f"stickiness-{m.kind}", key, walk)
     hist, open_run = d["hist"], d["open_run"]
     t, s = survival(hist, open_run, per_decade)
     gamma, c0, npts = power_law_fit(t, s, lo, hi)

@@ -18,3 +18,45 @@ def test_prose_does_not_change_the_key_code_does(tmp_path):
     # a string that is code (not the first statement) is not a docstring
     assert _digest(tmp_path, 'def f():\n    x = 1\n    "s"\n    return x\n') != \
         _digest(tmp_path, 'def f():\n    x = 1\n    "t"\n    return x\n')
+
+
+# --------------------------------------------------------------------------- closures
+
+_PROBE = """
+import math, sys
+import numpy as np
+from hy51lib import fastmap, planar
+from hy51lib.core import bspline, planar as cp
+from hy51lib.maps.bspline import Table
+from hy51lib.maps.grid import Band, GridSpec
+t = Table.from_function(GridSpec((Band(0.0, 20.0, 1.0, 8),)),
+                        lambda W, P: (0.1 * np.sin(2 * P) + 0 * W, 0 * W))
+fastmap.walk_many(t, [0.1], [10.0], 5)
+planar.aphelion_section(math.pi, 10.0, 1, method="dop853")
+print(len(bspline.bspline_walk.stats.cache_misses), len(cp._dop853_planar.stats.cache_misses))
+"""
+
+
+def test_kernels_built_by_factories_are_found_in_the_cache(tmp_path):
+    """A walker (``make_walker(step)``) and a DOP853 kernel (``make_dop853(rhs)``) close
+    over other kernels: compiled in one process, the next one loads them from the cache
+    (``core._closures``), where numba's own key, a pickle holding a uuid drawn at random,
+    would compile them again in every process."""
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    runs = [subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
+                           text=True, timeout=600) for _ in range(2)]
+    assert all(r.returncode == 0 for r in runs), runs[-1].stderr[-2000:]
+    assert runs[0].stdout.split() == ["1", "1"]          # compiled once each
+    assert runs[1].stdout.split() == ["0", "0"]          # compiled never: loaded
+
+
+def test_a_closure_over_an_unnamed_value_is_refused():
+    import numpy as np
+    import pytest
+    from hy51lib.core._closures import describe
+    assert describe((True, 3, "x")) == "(True, 3, 'x')"
+    with pytest.raises(TypeError, match="ndarray"):
+        describe(np.zeros(3))

@@ -27,6 +27,8 @@ import numpy as np
 from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _coef
 
+from ._closures import njit_closure
+
 __all__ = ["make_dop853", "STATUS_OK", "STATUS_MAX_STEPS", "STATUS_STEP_UNDERFLOW",
            "STATUS_NONFINITE", "status_message", "INTEGRATOR_VERSION"]
 
@@ -113,8 +115,7 @@ def make_dop853(rhs, step_limit=None):
             h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
         return min(100.0 * h0, h1)
 
-    _initial_step.__qualname__ = _initial_step.__name__ = f"dop853_init_{rhs.__name__}"  # noqa
-    _initial_step = njit(cache=True, nogil=True)(_initial_step)
+    _initial_step = njit_closure(_initial_step, f"dop853_init_{rhs.__name__}")
 
     def _dop853(x0, y0, x_stops, p, rtol, atol, wrap, h0, max_steps, out):
         """Integrate ``dy/dx = rhs(x, y, p)`` from ``x0`` and record the state at each stop.
@@ -251,6 +252,5 @@ def make_dop853(rhs, step_limit=None):
         return STATUS_OK, x_stops.size, steps, h
 
     tag = rhs.__name__ + ("" if step_limit is None else "_" + step_limit.__name__)
-    _dop853.__qualname__ = _dop853.__name__ = f"dop853_{tag}"
-    return njit(cache=True, nogil=True)(_dop853)
+    return njit_closure(_dop853, f"dop853_{tag}")
 

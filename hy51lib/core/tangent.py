@@ -10,6 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ._closures import njit_closure
 from .dop853 import STATUS_NONFINITE, STATUS_OK, make_dop853
 from . import taylor_tangent
 from .planar import MAX_STEPS_PER_ORBIT, one_orbit, planar_step_limit
@@ -196,8 +197,7 @@ def make_gali2(step):
                 return 0, k, g
         return 0, max_iter, g
 
-    _gali2_loop.__qualname__ = _gali2_loop.__name__ = f"gali2_{step.__name__}"
-    return njit(cache=True, nogil=True)(_gali2_loop)
+    return njit_closure(_gali2_loop, f"gali2_{step.__name__}")
 
 
 gali2_planar = make_gali2(planar_orbit_step)

@@ -32,6 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ._closures import njit_closure
 from .detector import (FIRST_FAILURE, REASON_CAPTURED, REASON_LEFT_TABLE, REASON_MAX_ORBITS,
                        capture_update, reduce_pi)
 
@@ -68,9 +69,8 @@ def _no_seed(args, phi, w):
 
 
 def _jit(fn, name):
-    """njit a generated function under a unique name (numba caches closures by name)."""
-    fn.__qualname__ = fn.__name__ = name
-    return njit(cache=True, nogil=True)(fn)
+    """njit a generated function under a unique name, cached across processes."""
+    return njit_closure(fn, name)
 
 
 def make_walker(step, prefetch=None, seed=None, name=None):

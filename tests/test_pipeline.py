@@ -91,7 +91,7 @@ def test_runs_side_by_side_serialise_on_the_section(root):
 @pytest.mark.slow
 def test_a_run_that_may_not_wait_names_the_holder(root):
     first = _run(root, "-p", "pause=20")
-    lock = root / "results" / "ci" / "notebooks" / ".locks" / f"{NAME}.lock"
+    lock = pipeline.lock_path(NAME, "ci", root)
     t0 = time.time()
     while not (lock.exists() and lock.read_text().startswith("pid")) and time.time() - t0 < 60:
         time.sleep(0.2)

@@ -288,18 +288,26 @@ def test_counts_to_threshold_agree_with_dop853(sigma, e):
 
 # ------------------------------------------------------------------ the API
 
-def test_dop853_is_the_default_and_unchanged():
+def test_the_default_is_named_and_dop853_stays_reachable():
+    # the default method is the one gali.DEFAULT_METHOD names, at every level
     r0 = gali.gali2(math.pi, 500.0, max_orbits=20, seed=2)
-    r1 = gali.gali2(math.pi, 500.0, max_orbits=20, seed=2, method="dop853",
-                    rtol=gali.DEFAULT_RTOL, atol=gali.DEFAULT_ATOL)
+    r1 = gali.gali2(math.pi, 500.0, max_orbits=20, seed=2, method=gali.DEFAULT_METHOD)
+    assert gali.DEFAULT_METHOD == "taylor"
     assert np.array_equal(r0.series, r1.series) and r0.n_steps == r1.n_steps
-    st, count, g = gali.gali2_orbits(math.pi, 500.0, P, 20, 1e-12, r0.phi, 1e-12, 1e-12)
-    assert (count, g) == (r0.count, r0.value)
-    assert gali.count_task(dict(sigma=0.2, e=HY51.e, phi=r0.phi, max_orbits=5)) == \
-        gali.gali2_count(math.pi, 964.0, max_orbits=5, phi=r0.phi)
-    assert gali.kernel_version() == gali.kernel_version("dop853") == gali.KERNEL_VERSION
-    assert gali.kernel_version("taylor") == gali.TAYLOR_KERNEL_VERSION != gali.KERNEL_VERSION
+    assert gali.kernel_version() == gali.kernel_version("taylor") == gali.TAYLOR_KERNEL_VERSION
+    assert gali.kernel_version("dop853") == gali.KERNEL_VERSION != gali.TAYLOR_KERNEL_VERSION
     assert taylor.TAYLOR_VERSION in gali.TAYLOR_KERNEL_VERSION
+    # the DOP853 path: its high level is its low-level kernel, and its count task too
+    r2 = gali.gali2(math.pi, 500.0, max_orbits=20, seed=2, method="dop853",
+                    rtol=gali.DEFAULT_RTOL, atol=gali.DEFAULT_ATOL)
+    st, count, g = gali.gali2_orbits(math.pi, 500.0, P, 20, 1e-12, r2.phi,
+                                     gali.DEFAULT_RTOL, gali.DEFAULT_ATOL)
+    assert (count, g) == (r2.count, r2.value)
+    assert gali.count_task(dict(sigma=0.2, e=HY51.e, phi=r2.phi, max_orbits=5,
+                                method="dop853")) == \
+        gali.gali2_count(math.pi, 964.0, max_orbits=5, phi=r2.phi, method="dop853")
+    # two methods, one trajectory: their GALI(2) series agree where both are resolved
+    assert np.allclose(r0.series[:3], r2.series[:3], rtol=1e-5)
 
 
 def test_taylor_levels_agree():

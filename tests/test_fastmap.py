@@ -174,12 +174,17 @@ def maps(table):
     """The same synthetic dynamics as each kind of fast map: the B-spline table, the
     area-preserving map fitted to it (seam 60 n) and a published-style FITPACK table;
     and the equation of motion of 2006 HY51 on the same domain (other dynamics: the
-    walker's protocol is what is tested)."""
-    from hy51lib.maps import ode, published, symplectic
+    walker's protocol is what is tested); and a half-orbit map of a standard-map-like
+    generating function on the same bands (g = −0.75 exp(−w/80) cos 2θ_p)."""
+    from hy51lib.maps import halforbit, ode, published, symplectic
     g = published.PublishedGrid(0.0, 200.0, 401, 33)
+    half = halforbit.HalfTable.from_function(
+        SPEC, lambda x, w: (1.5 * np.exp(-w / 80.0) * np.sin(2 * x),
+                            0.009375 * np.exp(-w / 80.0) * np.cos(2 * x)))
     return {"bspline": table, "symplectic": symplectic.build(table, seam=60.0),
             "published": published.PublishedTable.from_function(g, kicks),
-            "ode": ode.OdeMap(HY51, 1e-10, (0.0, 200.0))}
+            "ode": ode.OdeMap(HY51, 1e-10, (0.0, 200.0)),
+            "halforbit": halforbit.HalfOrbitMap(half, *halforbit.fit(half))}
 
 
 @pytest.mark.parametrize("kind", fastmap.KINDS)

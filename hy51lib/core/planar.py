@@ -144,5 +144,29 @@ def sample(phi, w, p, rtol, atol):
     return w1 - w, th1 - th0 - math.pi * (w + w1), st
 
 
+@njit(cache=True, nogil=True)
+def half_orbit(theta0, w0, p, rtol, max_steps):
+    """Aphelion to perihelion (E from −π to 0) with the default (Taylor) kernel: (theta at
+    perihelion unwrapped [rad], w there [n], status) from theta0, w0 at −T/2."""
+    stops = np.zeros(1)
+    out = np.empty((1, 2))
+    status, done, steps = integrate_stops(theta0, w0, -math.pi, stops, p, rtol, rtol,
+                                          max_steps, out)
+    return out[0, 0], out[0, 1], status
+
+
+@njit(cache=True, nogil=True)
+def half_sample(phi, w, p, rtol):
+    """The half-orbit map at free perihelion phase ``phi`` (rad) and aphelion spin ``w``
+    (units of n): (θ_p mod π [rad], kick w_p − w [n], lag φ − θ_p [rad], status) by one
+    direct integration from θ(−T/2) = (φ − π w) mod π to perihelion, φ = θ(−T/2) + π w
+    unreduced, so the lag is the small non-free part of the half rotation."""
+    th0 = phi - math.pi * w
+    th0 -= math.pi * math.floor(th0 / math.pi)
+    thp, wp, st = half_orbit(th0, w, p, rtol, MAX_STEPS_PER_SAMPLE)
+    lag = (th0 + math.pi * w) - thp
+    return thp - math.pi * math.floor(thp / math.pi), wp - w, lag, st
+
+
 #: Largest phase of the torque, 2(theta - f), advanced in one step (rad).
 MAX_PHASE_PER_STEP = 2.0

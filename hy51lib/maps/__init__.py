@@ -1,4 +1,4 @@
-"""The fast maps: the one-orbit spin map of a body, in four kinds, walked by one walker.
+"""The fast maps: the one-orbit spin map of a body, in five kinds, walked by one walker.
 
 * ``base``: the protocol (``FastMap``, ``KINDS``, ``check_map``);
 * ``grid``: the bands of a B-spline table and each mode's grid (``GRIDS``);
@@ -6,6 +6,8 @@
 * ``symplectic``: the area-preserving map fitted to a table (``SymplecticMap``);
 * ``published``: the authors' table and FITPACK interpolant (``PublishedTable``);
 * ``ode``: the equation of motion itself, one direct integration per orbit (``OdeMap``);
+* ``halforbit``: area-preserving at every spin, from a generating function of the
+  half-orbit map fitted to its own table (``HalfOrbitMap``);
 * ``diagnostics``: fidelity and area error of any map; ``cache``: the one
   load-or-build protocol of the tables.
 
@@ -24,11 +26,13 @@ def load(kind, body, mode="paper", *, spec=None, cache_dir=None, n_workers=None,
 
     Parameters
     ----------
-    kind : {"bspline", "symplectic", "published", "ode"}
+    kind : {"bspline", "symplectic", "published", "ode", "halforbit"}
         ``"bspline"``: ``bspline.Table`` on ``grid.GRIDS[mode]``; ``"symplectic"``:
         ``symplectic.SymplecticMap`` fitted to that table (no further integration);
         ``"published"``: ``published.PublishedTable`` on ``published.GRIDS[mode]``;
-        ``"ode"``: ``ode.OdeMap`` at the mode's tolerance (nothing to build).
+        ``"ode"``: ``ode.OdeMap`` at the mode's tolerance (nothing to build);
+        ``"halforbit"``: ``halforbit.HalfOrbitMap`` fitted to its half-orbit table on
+        ``halforbit.GRIDS[mode]``.
     body : Body
     mode : {"paper", "ci"}
         Grid and cache folder (``.cache/<mode>/tables``, ``.../published``).
@@ -64,6 +68,12 @@ def load(kind, body, mode="paper", *, spec=None, cache_dir=None, n_workers=None,
     if kind == "ode":
         from . import grid, ode
         return ode.OdeMap(body, (grid.GRIDS[mode] if spec is None else spec).rtol)
+    if kind == "halforbit":
+        from . import halforbit
+        if seam is not None or reuse is not None:
+            raise ValueError("seam and reuse apply to the kinds built on a B-spline table, "
+                             "not to kind='halforbit'")
+        return halforbit.load_or_build(body, mode, spec=spec, **common)
     from . import bspline
     table = bspline.load_or_build(body, mode, spec=spec, reuse=reuse, **common)
     if kind == "bspline":

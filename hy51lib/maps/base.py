@@ -29,10 +29,11 @@ from ..core.detector import REASONS, phis_of
 __all__ = ["FastMap", "KINDS", "check_map", "reduce_theta", "reduce_thetas", "theta_of"]
 
 #: The kinds of fast map (``maps.load(kind, ...)``), all walked by ``hy51lib.fastmap``:
-#: the banded φ-periodic B-spline table, the area-preserving map fitted to it, the
-#: authors' published table and FITPACK interpolant, and the equation of motion itself
-#: (one direct integration per orbit: the ground truth the others approximate).
-KINDS = ("bspline", "symplectic", "published", "ode")
+#: the banded φ-periodic B-spline table, the area-preserving map fitted to it (above its
+#: seam), the authors' published table and FITPACK interpolant, the equation of motion
+#: itself (one direct integration per orbit: the ground truth the others approximate),
+#: and the half-orbit map, area-preserving at every spin.
+KINDS = ("bspline", "symplectic", "published", "ode", "halforbit")
 
 _INV_PI = 1.0 / math.pi
 

@@ -31,6 +31,7 @@ comma := ,
 
 help:
 	@echo "make figures        every notebook at paper fidelity (rewrites figures/, results/paper/, REPRODUCTION.md)"
+	@echo "                    SCHEDULER=tcp://host:8786: their parallel work on a Dask cluster"
 	@echo "make figures-quick  every notebook on CI parameters (results/ci)"
 	@echo "make test           unit tests and every notebook in CI mode"
 	@echo "make test-fast      unit tests only (no notebooks, no slow tests)"
@@ -67,8 +68,18 @@ test: $(TEST_STAMP)
 test-fast: $(TEST_STAMP)
 	$(BIN)/python -m pytest -m "not slow and not notebook"
 
-figures: $(FIG_STAMP)
-	$(BIN)/python -m hy51lib.publish.pipeline run --mode paper
+# `make figures SCHEDULER=tcp://host:8786`: every study's parallel work on a Dask cluster
+# (needs the dask extra, which the test environment has; the cache must be shared)
+ifdef SCHEDULER
+FIG_DEPS  := $(TEST_STAMP)
+SCHED_ARG := --scheduler $(SCHEDULER)
+else
+FIG_DEPS  := $(FIG_STAMP)
+SCHED_ARG :=
+endif
+
+figures: $(FIG_DEPS)
+	$(BIN)/python -m hy51lib.publish.pipeline run --mode paper $(SCHED_ARG)
 
 figures-quick: $(FIG_STAMP)
 	$(BIN)/python -m hy51lib.publish.pipeline run --mode ci

@@ -197,7 +197,8 @@ def test_notebook_runs_in_ci_mode(section):
 #: One wrong parameter per notebook (type or range), and the name the error must carry.
 BAD = {"switching": ("n_orbits", 2.5), "jumping": ("n_orbits", -5), "island964": ("n_trials", -5),
        "chain": ("n_orbits", "many"), "atlas": ("scan_step", 0.0), "sigma_e": ("n_sigma", 1.5),
-       "euler3d": ("n_orbits", 0.5), "captures": ("n_trials", -5), "explore": ("sigma", 1.5)}
+       "euler3d": ("n_orbits", 0.5), "captures": ("n_trials", -5), "explore": ("sigma", 1.5),
+       "ground_truth": ("zero_range", [5.0, -5.0])}
 
 
 @pytest.mark.notebook

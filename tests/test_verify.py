@@ -41,6 +41,11 @@ def test_every_policy_comes_from_the_table():
     assert v.policy_of("captures", "bspline.fraction_captured").policy == v.STATISTICAL
     assert v.policy_of("captures", "compute_seconds.ensemble").policy == v.TIMING
     assert v.policy_of("captures", "convergence[3].rms_n").policy == v.CLOSE
+    r = v.policy_of("ground_truth", "zero.walks_below_minus_1n")
+    assert r.policy == v.STATISTICAL and r.trials == "{parent}n_walks"
+    assert v.policy_of("ground_truth", "zero.omega_min_n").policy == v.SAMPLE
+    assert v.policy_of("ground_truth", "body.e").policy == v.DETERMINISTIC
+    assert v.policy_of("atlas", "captures_lowest_stable_regular_n").policy == v.SAMPLE
 
 
 def test_a_statistic_outside_its_interval_is_caught_inside_it_passes(twin):

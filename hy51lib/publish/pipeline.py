@@ -5,6 +5,7 @@ Usage::
     python -m hy51lib.publish.pipeline run --mode paper              # every section, paper values
     python -m hy51lib.publish.pipeline run --mode ci switching       # one section, CI values
     python -m hy51lib.publish.pipeline run --mode paper jumping -p n_orbits=80
+    python -m hy51lib.publish.pipeline run --mode paper --scheduler tcp://host:8786
     python -m hy51lib.publish.pipeline report                        # REPRODUCTION.md only
 
 Sources are jupytext percent-format scripts ``notebooks/<section>.py`` whose first
@@ -15,8 +16,10 @@ The executed notebook is written to ``results/<mode>/notebooks/<section>.ipynb``
 
 Runs side by side on one checkout are safe: every run works on temporary files of its
 own (unique names) and replaces its outputs atomically, so no run ever reads another's
-half-written file; two runs of one section (and mode) serialise on a lock file in
-``results/<mode>/notebooks/.locks/``, the later one saying whom it waits for.
+half-written file; two runs of one section (and mode) serialise on a lock file
+(``lock_path``: in the system's temporary directory, keyed by the output folder, so a
+run whose parameters are refused leaves nothing in the checkout), the later one saying
+whom it waits for.
 """
 from __future__ import annotations
 
@@ -24,10 +27,12 @@ import argparse
 import ast
 import contextlib
 import fcntl
+import hashlib
 import json
 import os
 import socket
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -36,10 +41,11 @@ from ..run.store import atomic_write_text
 from .report import write_reproduction
 
 __all__ = ["SECTIONS", "NOTEBOOKS", "available_sections", "ci_parameters", "parameter_names",
-           "check_parameters", "section_lock", "execute", "main"]
+           "check_parameters", "lock_path", "section_lock", "execute", "main"]
 
 #: The paper's sections, in the order their notebooks run.
-SECTIONS = ("switching", "jumping", "island964", "chain", "atlas", "sigma_e", "euler3d", "captures")
+SECTIONS = ("switching", "jumping", "island964", "chain", "atlas", "sigma_e", "euler3d", "captures",
+            "ground_truth")
 #: Every notebook the pipeline runs: the sections, then the explorer for readers.
 NOTEBOOKS = SECTIONS + ("explore",)
 
@@ -86,9 +92,21 @@ def check_parameters(section, params, root=None):
                          f"for section {section!r}; accepted names: {', '.join(known)}")
 
 
+def lock_path(section, mode, root=None):
+    """The lock file of one section's runs in one checkout and mode.
+
+    It lives in the system's temporary directory, named by a digest of the resolved
+    output folder: two checkouts never share a lock, two runs in one checkout always do,
+    and nothing is written into the checkout before the notebook's own validation runs.
+    """
+    out_dir = Path(folders(mode, root)["notebooks"]).resolve()
+    key = hashlib.sha256(str(out_dir).encode()).hexdigest()[:16]
+    return Path(tempfile.gettempdir()) / "hy51lib-locks" / f"{key}-{section}.lock"
+
+
 @contextlib.contextmanager
 def section_lock(section, mode, root=None, wait=True, stream=None):
-    """Hold the lock of one section's run (``results/<mode>/notebooks/.locks/``).
+    """Hold the lock of one section's run (the file ``lock_path`` names).
 
     A second run of the same section and mode waits until the first is done, saying
     which run it waits for (``wait=True``), or stops at once with a ``RuntimeError``
@@ -96,9 +114,8 @@ def section_lock(section, mode, root=None, wait=True, stream=None):
     releases it; the file records the holder (host, pid, start time) for the message.
     """
     stream = stream if stream is not None else sys.stderr
-    d = folders(mode, root)["notebooks"] / ".locks"
-    d.mkdir(parents=True, exist_ok=True)
-    path = d / f"{section}.lock"
+    path = lock_path(section, mode, root)
+    path.parent.mkdir(parents=True, exist_ok=True)
     fh = open(path, "a+")
     try:
         try:
@@ -212,6 +229,20 @@ def _parse_kv(items):
     return out
 
 
+def _use_scheduler(address):
+    """Check that a Dask scheduler answers at ``address``, then name it to every kernel
+    the run starts (``run.ensemble.SCHEDULER_ENV``, inherited by the notebooks)."""
+    from ..run.ensemble import SCHEDULER_ENV, scheduler_executor
+    if not isinstance(address, str) or "://" not in address:
+        raise ValueError(f"scheduler must be an address like tcp://host:8786, got {address!r}")
+    try:
+        _, threads = scheduler_executor(address)
+    except OSError as exc:
+        raise OSError(f"no Dask scheduler answers at {address}: {exc}") from None
+    os.environ[SCHEDULER_ENV] = address
+    print(f"scheduler {address}: {threads} worker threads", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m hy51lib.publish.pipeline", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -223,6 +254,9 @@ def main(argv=None):
     run.add_argument("--log-output", action="store_true")
     run.add_argument("--no-wait", action="store_true",
                      help="stop at once if another run holds a section, instead of waiting")
+    run.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                     help="run every study's parallel work on this Dask scheduler "
+                          "(tcp://host:8786; the cache folder must be shared with the workers)")
     sub.add_parser("report", help="regenerate REPRODUCTION.md from results/paper")
     args = ap.parse_args(argv)
     root = project_root()
@@ -238,7 +272,9 @@ def main(argv=None):
                 raise ValueError(f"section must be one of {available_sections(root)}, "
                                  f"got {s!r}")
             check_parameters(s, {"mode": args.mode, **extra}, root)
-    except ValueError as exc:
+        if args.scheduler is not None:
+            _use_scheduler(args.scheduler)
+    except (ValueError, OSError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     failed = []

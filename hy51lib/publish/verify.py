@@ -98,8 +98,12 @@ RULES = (
     # ---- the 3D escape searches bisect on sensitive orbits (1e-7 relative across CPUs)
     + [Rule("euler3d", "escape_*", CLOSE, rtol=1e-5)]
     # ---- the atlas's cross-check reads the captures' end states
-    + [Rule("atlas", "captures_on_catalogue_fraction*", SAMPLE),
-       Rule("atlas", "captures_note", SAMPLE)]
+    + [Rule("atlas", "captures_*", SAMPLE)]
+    # ---- the ODE's own walks are chaotic too: their fractions of walks are statistics,
+    # the rest (ranges, crossings, shares of orbits) samples
+    + [Rule("ground_truth", "*.walks_*", STATISTICAL, trials="{parent}n_walks")]
+    + [Rule("ground_truth", k, SAMPLE) for k in (
+        "*.omega_*", "*.retrograde_fraction", "*.zero_crossings*", "*.declared_*")]
     + [Rule("*", "*", DETERMINISTIC)]
 )
 

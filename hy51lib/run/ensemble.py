@@ -9,6 +9,14 @@
   pickled); any ``concurrent.futures.Executor`` can be passed instead, e.g. a
   ``ProcessPoolExecutor`` or Dask's ``distributed.Client(...).get_executor()``, so a
   cluster runs exactly the same code.
+* A cluster for everything: with ``HY51_SCHEDULER`` set to a Dask scheduler's address
+  (``tcp://host:8786``; ``make figures SCHEDULER=...``, ``pipeline run --scheduler``),
+  every ``run_tasks`` called without an executor sends its batches there
+  (``scheduler_executor``), so every study's parallel work runs on the cluster with no
+  change to its code.  The tasks and their results are the same, so are the results.
+  A cached table travels as its file's path (``maps.cache.process_cached``): each
+  worker process loads it once from the cache folder, which must be on a file system
+  the workers share.
 * Checkpoints: tasks are grouped in batches; each finished batch is written
   atomically to the checkpoint folder (named by a hash of the job), so a killed run
   restarted with the same arguments loses and repeats no finished batch.
@@ -27,7 +35,14 @@ import numpy as np
 
 from .store import atomic_write_bytes, stable_hash
 
-__all__ = ["trial_seed_sequence", "trial_rng", "default_workers", "run_tasks", "Progress"]
+__all__ = ["trial_seed_sequence", "trial_rng", "default_workers", "run_tasks", "Progress",
+           "SCHEDULER_ENV", "scheduler_executor", "close_schedulers"]
+
+#: The environment variable naming the Dask scheduler every ``run_tasks`` without an
+#: executor of its own uses (unset or empty: the in-process thread pool).
+SCHEDULER_ENV = "HY51_SCHEDULER"
+
+_CLIENTS = {}
 
 
 def trial_seed_sequence(master_seed, i):
@@ -103,6 +118,36 @@ def _read_batch(path, size):
     return vals, secs
 
 
+def scheduler_executor(address=None):
+    """The executor of the Dask scheduler at ``address`` (default: ``$HY51_SCHEDULER``),
+    or None when there is none.  One ``distributed.Client`` per address and process.
+
+    Returns
+    -------
+    (Executor, int) or None
+        The executor and the number of worker threads of the cluster (for batch sizes).
+    """
+    address = address if address is not None else os.environ.get(SCHEDULER_ENV, "")
+    if not address:
+        return None
+    client = _CLIENTS.get(address)
+    if client is None or client.status != "running":
+        try:
+            from distributed import Client
+        except ImportError as err:          # pragma: no cover - the dask extra is missing
+            raise RuntimeError(f"{SCHEDULER_ENV}={address} needs the 'dask' extra "
+                               "(pip install hy51lib[dask])") from err
+        client = _CLIENTS[address] = Client(address)
+    return client.get_executor(), max(1, sum(client.nthreads().values()))
+
+
+def close_schedulers():
+    """Close the clients ``scheduler_executor`` opened (before their cluster goes away)."""
+    while _CLIENTS:
+        _, client = _CLIENTS.popitem()
+        client.close()
+
+
 def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
               checkpoint_dir=None, job_key=None, batch_size=None, desc=None,
               progress=True, timing=None):
@@ -117,7 +162,8 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
     tasks : sequence
         The inputs, one per task.
     executor : concurrent.futures.Executor, optional
-        Where batches run.  Default: a thread pool of ``n_workers`` threads.
+        Where batches run.  Default: the Dask scheduler of ``$HY51_SCHEDULER``
+        (``scheduler_executor``) if set, else a thread pool of ``n_workers`` threads.
     n_workers : int, optional
         Threads of the default pool (default: all cores).  Also sets the default
         batch size.
@@ -159,6 +205,10 @@ def run_tasks(fn, tasks, *, executor: Executor | None = None, n_workers=None,
     workers = int(n_workers) if n_workers else default_workers()
     if workers < 1:
         raise ValueError(f"n_workers must be >= 1, got {n_workers!r}")
+    if executor is None:
+        cluster = scheduler_executor()
+        if cluster is not None:
+            executor = cluster[0]
     if batch_size is None:
         batch_size = max(1, math.ceil(n / (8 * workers)))
     batch_size = int(batch_size)

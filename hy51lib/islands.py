@@ -61,7 +61,7 @@ __all__ = ["Island", "TrackResult", "track", "follows", "stays_in_island",
            "section_task", "scan_task", "center_task"]
 
 #: Bumped whenever a change here can change results (cache keys use it).
-ISLANDS_VERSION = "islands-2"
+ISLANDS_VERSION = "islands-3"
 
 #: Why a tracked start stopped.
 REASON_COMPLETED = 0
@@ -526,7 +526,10 @@ def scan_start(theta0, omega0, n_orbits, *, body=HY51, half_range=0.5, max_order
                       band=half_range, max_order=max_order)
         res.update(kind=cl.kind, orientation=cl.orientation, label=cl.label,
                    commensurability=cl.commensurability, omega_levels=cl.omega_levels,
-                   theta_cycle=cl.theta_cycle, stable=cl.kind != "chaotic")
+                   theta_cycle=cl.theta_cycle,
+                   # a resonance's island: quasi-periodic motion (no p/q lock, an
+                   # invariant curve) is regular but surrounds no centre of its own
+                   stable=cl.kind not in ("chaotic", "quasi-periodic"))
         if cl.theta_cycle:
             P = len(cl.theta_cycle)
             k = np.arange(tr.theta_ap.size) % P

@@ -277,13 +277,16 @@ if all(f in summ and stats[f"escape_{f}_escapes"] for f in ("paper", "tilts")):
     txt += (f"  The paper-direction threshold s = {stats['escape_paper_scale']:.3g} and the tilts-only one "
             f"s = {stats['escape_tilts_scale']:.3g} (tilts of ≈ {0.01 * stats['escape_tilts_scale']:.2f} rad "
             f"each) {'coincide: the tilts, not the transverse rates, decide' if math.isclose(stats['escape_paper_scale'], stats['escape_tilts_scale'], rel_tol=0.05) else 'differ'}.")
-esc = [f for f in ("tilts", "omega3") if f in summ and stats[f"escape_{f}_escapes"]]
 if "rates" in summ and not stats["escape_rates_escapes"]:
-    txt += (f"  Transverse rates up to |Ω1| = {0.01 * stats['escape_rates_scale_max']:.3g} n never spin the "
-            f"body out (the perihelion torques drive them to ≈ {lib['transverse_rate_max_n']:.0f} n anyway)"
-            + (f": within the ranges searched the escape the paper describes comes from "
-               f"{' or '.join({'tilts': 'large *tilts*', 'omega3': 'an Ω3 offset'}[f] for f in esc)}, "
-               f"not from 'significantly' larger spin rates." if esc else "."))
+    txt += (f"  The transverse rates alone, up to |Ω1| = {0.01 * stats['escape_rates_scale_max']:.3g} n, never "
+            f"spin the body out (the perihelion torques drive them to ≈ {lib['transverse_rate_max_n']:.0f} n anyway).")
+if stats["escape_spin_rates_escapes"]:
+    f = stats["escape_spin_rates_family"]
+    txt += (f"  A larger deviation of a spin rate does spin it out: "
+            f"{ {'rates': 'the transverse rates', 'omega3': 'an offset of Ω3'}[f] } after "
+            f"{stats['escape_spin_rates_orbits']} orbits, as the paper's 'about 200 orbits' says.")
+elif stats["escape_spin_rates_escapes"] is False:
+    txt += "  No deviation of the spin rates searched spins the body out."
 display(Markdown(txt))
 
 # %%

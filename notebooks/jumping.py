@@ -67,9 +67,11 @@ print(f"classifier: {verdict.label}, {verdict.commensurability} (⟨ω⟩ = {ver
 
 # %% [markdown]
 # ## Statistics
-# The offset from commensurability is each level minus the nearest κ/2; "not
-# commensurate" means the aphelion spin never sits at κ/2 n, although the mean
-# rotation per orbit (which keeps θ_ap fixed mod π) is a whole number of half turns.
+# The offset from commensurability is each level minus the nearest κ/2.  Neither
+# level sits at κ/2 n, but their mean does: the paper's "non-commensurate" resonance
+# is a period-2 orbit of the aphelion map.  Its centre, the symmetric periodic point
+# of the sidewise line near the mean spin, has period-doubled (the trace of its
+# one-orbit Jacobian is below −2), and the two levels are the orbit born there.
 
 # %%
 hi, lo = stats["omega_high_n"], stats["omega_low_n"]
@@ -77,6 +79,12 @@ p, q = (int(x) for x in stats["nearest_commensurability"].split(":"))
 print(f"levels {hi:.5f} n and {lo:.5f} n (offsets {stats['offset_from_commensurability_n']:+.5f}, "
       f"{stats['offset_low_from_commensurability_n']:+.5f} n from {p}/{q}); θ_ap = "
       f"{stats['theta_aphelion_mean']:.5f} rad ± {stats['theta_aphelion_spread'] / 2:.1e}")
+print(f"mean spin − {p}/{q} = {stats['mean_spin_offset_n']:+.1e} n: "
+      f"{'commensurate' if stats['mean_spin_commensurate'] else 'not commensurate'} "
+      f"(within {study.COMMENSURATE_TOL_N:g} n)")
+if stats["centre_kind"] is not None:
+    print(f"centre {stats['centre_commensurability']} at {stats['centre_omega_n']:.7f} n, "
+          f"trace {stats['centre_trace']:.3f}: {stats['centre_kind']}")
 
 # %% [markdown]
 # ## Fig. 7: the aphelion spin, stepwise (the steps only guide the eye)

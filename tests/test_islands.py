@@ -259,3 +259,13 @@ def test_resonance_centre_tells_stable_from_period_doubled():
     assert got[955.5][4] == "period-doubled" and got[955.5][3] < -2.2
     th, om = planar.aphelion_section(0.3, 300.0, 50, HY51)
     assert islands.resonance_centre(cl.classify(th, om), HY51) is None
+
+
+def test_a_quasi_periodic_start_is_no_island():
+    """A start that survives tracking near 1010:1 with no p/q lock (mean spin 1009.9969 n,
+    3e-3 n off) and an invariant curve by frequency analysis is quasi-periodic: regular
+    motion, but no resonance's island, so a scan does not catalogue it."""
+    r = islands.scan_start(0.0, 1009.8, 64)
+    assert r["survived"] and r["kind"] == "quasi-periodic" and not r["stable"]
+    r = islands.scan_start(0.0, 1010.0, 64)              # the 1010:1 centre itself
+    assert r["kind"] == "regular" and r["stable"] and r["commensurability"] == "1010:1"

@@ -64,7 +64,8 @@ RESULT_KEYS = (
     "lowest_regular_sidewise_n", "lowest_regular_elliptic_aligned_n",
     "lowest_regular_elliptic_sidewise_n", "switching_commensurabilities", "jumping_islands",
     "captures_on_catalogue_fraction", "captures_on_catalogue_fraction_in_range",
-    "captures_note", "catalogue_csv", "orbits_integrated", "compute_wall_seconds",
+    "captures_note", "captures_on_stable_regular", "captures_lowest_stable_regular_n",
+    "captures_lowest_stable_regular_commensurability", "catalogue_csv", "orbits_integrated", "compute_wall_seconds",
     "compute_cpu_seconds", "ms_per_orbit", "workers",
 )
 
@@ -256,22 +257,47 @@ def _capture_end_states(doc):
 
 
 def _captures_check(p, rows):
-    """Stage 4: fraction of the captures' end states on a catalogued island."""
+    """Stage 4: fraction of the captures' end states on a catalogued island, and the
+    lowest end state on a regular island whose centre is stable.
+
+    An end state is in a regular resonance when it lies inside a catalogued island
+    (``catalogue.on_catalogue``) of kind regular whose refined centre is elliptic: an
+    island around a hyperbolic or period-doubled centre is no resonance of that p:q,
+    whatever a short window of the walk looks like.
+
+    Returns
+    -------
+    dict
+        ``frac``, ``frac_in_range``, ``note`` and ``lowest_stable`` (spin of the lowest
+        such end state, units of n, or None), ``lowest_stable_comm`` ("p:q" or None),
+        ``n_stable`` (end states on such islands).
+    """
     doc = outputs.load_results("captures", CAPTURES_MODE)
     ends = _capture_end_states(doc)
     frac = frac_in_range = None
+    lowest = comm = None
+    n_stable = 0
     note = (f"results/{CAPTURES_MODE}/captures.json does not exist yet" if doc is None else
             "captures.json has no end-state list (end_states.theta_ap_rad/omega_ap_n)"
             if ends is None else None)
     if ends is not None:
         th_e, om_e = ends
         in_range = (om_e >= p["omega_min"]) & (om_e <= p["omega_max"])
-        on, _ = catalogue.on_catalogue(th_e, om_e, rows)
+        on, which = catalogue.on_catalogue(th_e, om_e, rows)
         frac = float(on.sum() / max(1, on.size))
         frac_in_range = float(on.sum() / max(1, in_range.sum()))
         note = (f"{int(on.sum())} of {int(in_range.sum())} end states in "
                 f"{p['omega_min']}..{p['omega_max']} n ({om_e.size} in all) on a catalogued island")
-    return frac, frac_in_range, note
+        by_island = {r["island"]: r for r in rows}
+        stable = np.array([i >= 0 and by_island[i]["kind"] == "regular"
+                           and bool(by_island[i]["elliptic"]) for i in which])
+        n_stable = int(stable.sum())
+        if n_stable:
+            j = int(np.flatnonzero(stable)[np.argmin(om_e[stable])])
+            lowest = float(om_e[j])
+            comm = by_island[int(which[j])]["commensurability"]
+    return dict(frac=frac, frac_in_range=frac_in_range, note=note, lowest_stable=lowest,
+                lowest_stable_comm=comm, n_stable=n_stable)
 
 
 def compute(params):
@@ -322,7 +348,7 @@ def compute(params):
         if not catalogue.apply_centre(rows[j], c, records, p["scan_step"]):
             n_moved += 1
 
-    frac, frac_in_range, note = _captures_check(p, rows)
+    cap = _captures_check(p, rows)
 
     kinds = [r["kind"] for r in rows]
     reg = [r for r in rows if r["kind"] == "regular"]
@@ -363,9 +389,12 @@ def compute(params):
                                  levels=[r["omega_level_high_n"], r["omega_level_low_n"]],
                                  line_theta_rad=r["line_theta_rad"])
                             for r in rows if r["kind"] == "jumping"],
-        "captures_on_catalogue_fraction": frac,
-        "captures_on_catalogue_fraction_in_range": frac_in_range,
-        "captures_note": note,
+        "captures_on_catalogue_fraction": cap["frac"],
+        "captures_on_catalogue_fraction_in_range": cap["frac_in_range"],
+        "captures_note": cap["note"],
+        "captures_on_stable_regular": cap["n_stable"],
+        "captures_lowest_stable_regular_n": cap["lowest_stable"],
+        "captures_lowest_stable_regular_commensurability": cap["lowest_stable_comm"],
         "catalogue_csv": paths.relative(paths.folders(p["mode"])["results"] / "atlas.csv"),
         "orbits_integrated": orbits,
         "compute_wall_seconds": float(scan["wall_seconds"]) + float(cent["wall_seconds"]),

@@ -331,6 +331,10 @@ def compute(params):
         smallest spun-out scale and its spin-out orbit, None if none); per family
         searched ``escape_<family>_scale``, ``escape_<family>_orbits`` (the same, None
         if none), ``escape_<family>_escapes`` (bool), ``escape_<family>_scale_max``;
+        ``escape_spin_rates_escapes`` (does a family of spin rates, ``rates`` or
+        ``omega3``, spin out; None when neither is searched), ``escape_spin_rates_family``
+        and ``escape_spin_rates_orbits`` (the soonest of those that do),
+        ``escape_spin_rates_families``;
         ``escape_search`` (criterion, every trial per family, the growth fits, the
         planar comparison: empty unless "omega3" is searched); ``angle_sequence``, ``rtol``, ``atol``; timings
         ``ms_per_orbit``, ``compute_seconds``, ``wall_seconds``.
@@ -527,6 +531,17 @@ def compute(params):
         res[f"escape_{f}_orbits"] = summ[f]["escape_orbits"]
         res[f"escape_{f}_escapes"] = summ[f]["escape_scale_factor"] is not None
         res[f"escape_{f}_scale_max"] = summ[f]["scale_range"][1]
+    # The paper's claim names "the spin rates": the transverse rates (Omega1, Omega2) and
+    # the offset of Omega3 are both rates, so the claim holds when either family spins
+    # out; the soonest of those that do is the row's number of orbits.
+    spin = [f for f in ("rates", "omega3") if f in families]
+    out = [f for f in spin if res[f"escape_{f}_escapes"]]
+    res["escape_spin_rates_families"] = spin
+    res["escape_spin_rates_escapes"] = bool(out) if spin else None
+    res["escape_spin_rates_family"] = (min(out, key=lambda f: res[f"escape_{f}_orbits"])
+                                       if out else None)
+    res["escape_spin_rates_orbits"] = (res[f"escape_{res['escape_spin_rates_family']}_orbits"]
+                                       if out else None)
     res["compute_seconds"] = float(f8["seconds"]) + float(sc["seconds"]) + float(bis["seconds"])
     res["wall_seconds"] = time.perf_counter() - t_start   # this call (cached parts load)
     res.update(angles=ang, omega=om, **series, candidates_omega3=cand_w,

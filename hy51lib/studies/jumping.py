@@ -14,15 +14,19 @@ import time
 
 import numpy as np
 
-from .. import HY51, classify, direct
+from .. import HY51, classify, direct, islands
 from .._validate import with_defaults, check_int, check_n_orbits, check_start, check_tol
 from ..run import paths
 
-__all__ = ["SECTION", "DEFAULTS", "SAVED", "validate", "compute", "periodogram"]
+__all__ = ["SECTION", "COMMENSURATE_TOL_N", "DEFAULTS", "SAVED", "validate", "compute", "periodogram"]
 
 SECTION = "jumping"
 
 #: The paper's parameters (the notebook's ``parameters`` cell).
+#: The mean aphelion spin counts as commensurate when it lies this close to p/q (units
+#: of n): far below the levels' offsets (0.079 n) and above the section's own error.
+COMMENSURATE_TOL_N = 1e-6
+
 DEFAULTS = dict(
     mode="paper",
     theta0=1.5707963267948966,   # π/2, rad
@@ -135,6 +139,10 @@ def compute(params):
         ``theta_perihelion_mean`` (rad), ``mean_spin_n``, ``nearest_commensurability``
         ("p:q"), ``offset_from_commensurability_n``,
         ``offset_low_from_commensurability_n`` (each level minus p/q, units of n),
+        ``mean_spin_offset_n`` (the mean spin minus p/q, units of n),
+        ``mean_spin_commensurate`` (within ``COMMENSURATE_TOL_N``), ``centre_omega_n``,
+        ``centre_commensurability``, ``centre_trace``, ``centre_kind`` (the symmetric
+        periodic point near the mean spin, ``islands.resonance_centre``; None if none),
         ``kind``, ``orientation``, ``n_orbits``, ``ms_per_orbit``, ``wall_seconds``; and
         from the periodogram of θ_ap mod π − π/2: ``theta_ap_period_orbits`` (apparent
         period at aphelion sampling, orbits), ``theta_ap_power_share`` (fraction of the
@@ -170,11 +178,22 @@ def compute(params):
         "nearest_commensurability": verdict.commensurability,
         "offset_from_commensurability_n": (hi - q_p / q) if q else None,
         "offset_low_from_commensurability_n": (lo - q_p / q) if q else None,
+        "mean_spin_offset_n": (verdict.mean_spin_n - q_p / q) if q else None,
         "kind": verdict.kind,
         "orientation": verdict.orientation,
         "n_orbits": int(n),
         "ms_per_orbit": 1e3 * float(data["seconds"]) / n,
     }
+    # Is the mean spin commensurate, and what is the centre the two levels circle?  The
+    # symmetric periodic point of the orientation's line near the mean spin, and its
+    # trace: a period-doubled centre (trace < -2) has a period-2 orbit around it.
+    res["mean_spin_commensurate"] = (bool(abs(res["mean_spin_offset_n"]) < COMMENSURATE_TOL_N)
+                                     if q else False)
+    centre = islands.resonance_centre(verdict, HY51, rtol=p["rtol"], atol=p["atol"])
+    res["centre_omega_n"] = centre["omega"] if centre else None
+    res["centre_commensurability"] = centre["commensurability"] if centre else None
+    res["centre_trace"] = centre["trace"] if centre else None
+    res["centre_kind"] = centre["centre"] if centre else None
     # The periodogram needs many orbits; the Fig. 7 run is short (80 orbits in the paper),
     # so it is taken on its own run (the same start), unless the main run is long enough.
     n_long = max(n, p["periodogram_orbits"])
@@ -200,6 +219,8 @@ def compute(params):
 SAVED = ("omega_high_n", "omega_low_n", "omega_level_gap_n", "omega_level_spread_n",
          "theta_aphelion_mean", "theta_aphelion_spread", "theta_perihelion_mean", "mean_spin_n",
          "nearest_commensurability", "offset_from_commensurability_n",
-         "offset_low_from_commensurability_n", "kind", "orientation", "n_orbits", "ms_per_orbit",
+         "offset_low_from_commensurability_n", "mean_spin_offset_n", "mean_spin_commensurate",
+         "centre_omega_n", "centre_commensurability", "centre_trace", "centre_kind",
+         "kind", "orientation", "n_orbits", "ms_per_orbit",
          "theta_ap_period_orbits", "theta_ap_power_share", "theta_ap_peak_frequency",
          "theta_ap_period_resolution_orbits", "periodogram_orbits", "wall_seconds")

@@ -96,6 +96,24 @@ def test_captures_cross_check_counts_the_end_states_on_islands(small):
     assert res["captures_on_catalogue_fraction"] == pytest.approx(0.5)
     assert res["captures_on_catalogue_fraction_in_range"] == pytest.approx(2 / 3)
     assert res["captures_note"].startswith("2 of 3 end states")
+    # both islands are regular with elliptic centres: the lowest end state on one is 964 n
+    assert res["captures_on_stable_regular"] == 2
+    assert res["captures_lowest_stable_regular_n"] == 964.0
+    assert res["captures_lowest_stable_regular_commensurability"] == "964:1"
+
+
+def test_an_end_state_around_an_unstable_centre_is_no_regular_resonance(small):
+    res, root = small
+    # the same catalogue with the 964:1 centre made hyperbolic: its end state no longer
+    # counts, the lowest stable one is the 1929:2 island's
+    rows = [dict(r, elliptic=False, trace=2.5) if r["commensurability"] == "964:1" else r
+            for r in res["rows"]]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("HY51_ROOT", str(root))
+        cap = study._captures_check(study.validate(SMALL), rows)
+    assert cap["n_stable"] == 1
+    assert cap["lowest_stable"] == 964.5 and cap["lowest_stable_comm"] == "1929:2"
+    assert cap["frac"] == res["captures_on_catalogue_fraction"]     # still on an island
 
 
 def test_catalogue_csv_has_one_row_per_island(small):

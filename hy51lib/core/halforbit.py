@@ -35,7 +35,8 @@ from numba import njit
 
 from .bspline import eval_packed, prefetch_cell
 from .detector import FIRST_FAILURE, REASON_LEFT_TABLE, reduce_pi
-from .symplectic import HEADER_G, gf_cubic, gf_gall, gf_prefetch_g, gf_quintic, gf_quintic01
+from .symplectic import (HEADER_G, gf_cubic, gf_gall, gf_phi_cell, gf_prefetch_g, gf_quintic,
+                         gf_quintic01, gf_w_cell)
 from .walker import make_replay, make_walker
 
 #: Stop reason of a walk whose step's implicit equation has no root.
@@ -59,30 +60,6 @@ def _band_of(gp, P):
     while P >= gp[h + 8]:
         h += HEADER_G
     return h, P > gp[h + 7]
-
-
-@njit(inline="always", nogil=True)
-def _w_cell(gp, h, P):
-    """Cell index i (clamped to the band) and fraction t of spin ``P`` in band ``h``."""
-    u = (P - gp[h]) * gp[h + 1]
-    i = int(math.floor(u))
-    nc = int(gp[h + 3])
-    if i > nc - 1:
-        i = nc - 1
-    elif i < 0:
-        i = 0
-    return i, u - i
-
-
-@njit(inline="always", nogil=True)
-def _phi_cell(gp, h, phi):
-    """Cell index j and fraction s of the angle ``phi`` ∈ [0, π) in band ``h``."""
-    v = phi * gp[h + 2]
-    j = int(v)
-    nphi = int(gp[h + 4])
-    if j >= nphi:
-        j = nphi - 1
-    return j, v - j
 
 
 @njit(inline="always", nogil=True)
@@ -142,7 +119,7 @@ def solve_theta(gp, w, phi, x0, tol, maxit):
             if abs(dx) <= tol:
                 return x, _gf_at(gp, w, reduce_pi(x)), 0, it + 1
         return x, 0.0, REASON_NEWTON, maxit
-    i, t = _w_cell(gp, h, w)
+    i, t = gf_w_cell(gp, h, w)
     a0, a1, a2, a3, b0, b1, b2, b3, c0, c1, c2, c3 = gf_cubic(t)
     row = int(gp[h + 6])
     k0 = int(gp[h + 5]) + i * row
@@ -154,7 +131,7 @@ def solve_theta(gp, w, phi, x0, tol, maxit):
     A0 = A1 = A2 = A3 = A4 = A5 = 0.0
     B0 = B1 = B2 = B3 = B4 = B5 = 0.0
     for it in range(maxit):
-        j, s = _phi_cell(gp, h, reduce_pi(x))
+        j, s = gf_phi_cell(gp, h, reduce_pi(x))
         if j != jcur:
             A0 = _wrow(gp, k0, row, j, a0, a1, a2, a3)
             A1 = _wrow(gp, k0, row, j + 1, a0, a1, a2, a3)
@@ -237,9 +214,9 @@ def solve_w(gp, Q, wp, w_guess, tol, maxit):
             dP = -res / D
             lag = gq
         else:
-            i, t = _w_cell(gp, h, P)
+            i, t = gf_w_cell(gp, h, P)
             if h != hcur:
-                j, s = _phi_cell(gp, h, Q)
+                j, s = gf_phi_cell(gp, h, Q)
                 q0, q1, q2, q3, q4, q5, d0, d1, d2, d3, d4, d5 = gf_quintic01(s)
                 hcur = h
                 icur = -1

@@ -96,8 +96,8 @@ def gf_cubic(t):
 
 
 @njit(inline="always", nogil=True)
-def gf_gband(gp, h, P, phi):
-    """G, G_φ, G_P, G_φφ, G_φP, G_PP of band ``h`` at (φ ∈ [0, π), P)."""
+def gf_w_cell(gp, h, P):
+    """Cell index i (clamped to the band) and fraction t of spin ``P`` in band ``h``."""
     u = (P - gp[h]) * gp[h + 1]
     i = int(math.floor(u))
     nc = int(gp[h + 3])
@@ -105,13 +105,25 @@ def gf_gband(gp, h, P, phi):
         i = nc - 1
     elif i < 0:
         i = 0
-    t = u - i
+    return i, u - i
+
+
+@njit(inline="always", nogil=True)
+def gf_phi_cell(gp, h, phi):
+    """Cell index j and fraction s of the angle ``phi`` ∈ [0, π) in band ``h``."""
     v = phi * gp[h + 2]
     j = int(v)
     nphi = int(gp[h + 4])
     if j >= nphi:
         j = nphi - 1
-    s = v - j
+    return j, v - j
+
+
+@njit(inline="always", nogil=True)
+def gf_gband(gp, h, P, phi):
+    """G, G_φ, G_P, G_φφ, G_φP, G_PP of band ``h`` at (φ ∈ [0, π), P)."""
+    i, t = gf_w_cell(gp, h, P)
+    j, s = gf_phi_cell(gp, h, phi)
     q0, q1, q2, q3, q4, q5, d0, d1, d2, d3, d4, d5, e0, e1, e2, e3, e4, e5 = gf_quintic(s)
     a0, a1, a2, a3, b0, b1, b2, b3, c0, c1, c2, c3 = gf_cubic(t)
     row = int(gp[h + 6])

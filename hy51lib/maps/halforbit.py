@@ -76,13 +76,13 @@ from ..core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
 from ..core.planar import half_sample
 from ..core.halforbit import (NEWTON_MAXIT, NEWTON_TOL, REASON_NEWTON, hg_eval_many,
                               hg_half_many, hg_replay, hg_step, hg_walk)
-from ..core.symplectic import (HEADER_G, gf_assemble, gf_chol_solve, gf_gall_many,
-                               gf_gband_many_k, gf_penalty)
+from ..core.symplectic import HEADER_G, gf_gall_many, gf_gband_many_k
 from ..run.store import load_npz, save_npz, stable_hash
 from . import cache
 from .base import FastMap, reduce_theta, theta_of
 from .bspline import Table
 from .grid import Band, GridSpec
+from .symplectic import fit_gradients
 
 __all__ = ["HalfTable", "HalfOrbitMap", "GRIDS", "load_or_build", "load_half_table",
            "fit", "step", "REASONS", "REASON_NEWTON", "KERNEL_VERSION", "FIT_VERSION",
@@ -292,23 +292,9 @@ def load_half_table(body, mode="paper", *, spec=None, cache_dir=None, n_workers=
 
 def _fit_band(W, X, K, L, w_lo, step, n_cells, nphi, wq, lam, ridge):
     """Coefficients (n_cells + 3, nphi) of g on one band from gradient samples at the
-    points (θ_p = X, w = W): g_θ = K, g_w = L (``core.symplectic.gf_assemble``: there φ
-    is θ_p and P is w)."""
-    n_rows = n_cells + 3
-    N = n_rows * nphi
-    u = 4 * nphi
-    ab = np.zeros((N, u + 1))
-    rhs = np.zeros(N)
-    gf_assemble(n_rows, nphi, w_lo, 1.0 / step, nphi / math.pi, W, X, K, L, wq, ab, rhs)
-    scale = float(np.mean(ab[:, u]))
-    # penalties on the second differences of coefficients, relative to the data
-    gf_penalty(n_rows, nphi, lam * scale, lam * scale, ridge * scale, ab)
-    c = gf_chol_solve(ab, rhs)
-    if c.size != N:
-        raise ValueError("the normal equations of the fit are not positive definite "
-                         "(raise lam or ridge)")
-    c = c.reshape(n_rows, nphi)
-    return c - c.mean()
+    points (θ_p = X, w = W): g_θ = K, g_w = L (``maps.symplectic.fit_gradients``: there
+    φ is θ_p and P is w)."""
+    return fit_gradients(W, X, K, L, w_lo, step, n_cells, nphi, wq, lam, ridge)
 
 
 def fit(half, *, lam=1e-4, ridge=1e-12, weight_lag=1.0):

@@ -100,7 +100,7 @@ from .base import FastMap, reduce_theta, theta_of
 from .bspline import KERNEL_VERSION as _WALK_KERNEL
 from .bspline import Table
 
-__all__ = ["SymplecticMap", "build", "step", "REASONS", "REASON_NEWTON", "KERNEL_VERSION",
+__all__ = ["SymplecticMap", "build", "step", "fit_gradients", "REASONS", "REASON_NEWTON", "KERNEL_VERSION",
            "NEWTON_TOL", "NEWTON_MAXIT", "HEADER_G", "SEAM_N"]
 
 
@@ -124,12 +124,22 @@ def _samples(table, seam):
 
 
 def _fit_band(P, ph, dw, dp, p_lo, step, n_cells, nphi, wq, lam, ridge):
+    return fit_gradients(P, ph, -dw, dp, p_lo, step, n_cells, nphi, wq, lam, ridge)
+
+
+def fit_gradients(P, ph, g_phi, g_p, p_lo, step, n_cells, nphi, wq, lam, ridge):
+    """Coefficients (n_cells + 3, nphi) of a mixed-variable generating function on one
+    band (quintic periodic in the angle, cubic in the spin ``P``) fitted by least
+    squares to samples of its gradient (``g_phi`` = ∂G/∂φ, ``g_p`` = ∂G/∂P, weight
+    ``wq`` on the latter) at the points (P, ph), with a second-difference penalty
+    ``lam`` and a ridge ``ridge`` relative to the data's mean diagonal; its constant
+    (which no gradient fixes) is the one of zero mean.  Shared by ``maps.halforbit``."""
     n_rows = n_cells + 3
     N = n_rows * nphi
     u = 4 * nphi
     ab = np.zeros((N, u + 1))
     rhs = np.zeros(N)
-    gf_assemble(n_rows, nphi, p_lo, 1.0 / step, nphi / math.pi, P, ph, -dw, dp, wq, ab, rhs)
+    gf_assemble(n_rows, nphi, p_lo, 1.0 / step, nphi / math.pi, P, ph, g_phi, g_p, wq, ab, rhs)
     scale = float(np.mean(ab[:, u]))
     # penalties on the second differences of coefficients, relative to the data
     gf_penalty(n_rows, nphi, lam * scale, lam * scale, ridge * scale, ab)

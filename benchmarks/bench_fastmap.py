@@ -20,7 +20,8 @@ same two on a table small enough to stay in the cache (``resident_ns``: what is 
 when memory is free, the arithmetic and bookkeeping of an orbit); the walker on the
 table's coefficients on 2 MiB pages (as built) against the same coefficients on
 ordinary 4 KiB pages (``huge_pages``); and the walker on each kind of map from the same
-states (``kinds_ns``: the area-preserving map at <= 2.4x the B-spline one).
+states, short walks and long (``kinds_ns``, goals ``KIND_GOALS``: the published map at
+<= 1.35x the B-spline one, the area-preserving map at <= 1.8x).
 
 Peers, run in the same process and printed as ratios: the same map written the
 straightforward way with scipy (``RectBivariateSpline`` bicubic on the high-spin band,
@@ -133,23 +134,34 @@ def huge_pages_ns(table, th0, w0, n_orbits, det, lanes, repeat):
     return {k: 1e9 * v / (len(th0) * n_orbits) for k, v in best.items()}
 
 
-def kinds_ns(table, th0, w0, n_orbits, det, lanes, repeat):
+#: Goals of the other kinds' walkers, as ratios to the B-spline walker's ns per orbit
+#: (8 lanes, the same starts, one run): the published map's and the area-preserving
+#: map's; the half-orbit map solves two implicit equations per orbit and has none yet.
+KIND_GOALS = {"published": 1.35, "symplectic": 1.8}
+
+
+def kinds_ns(table, mode, th0, w0, horizons, det, lanes, repeat):
     """ns per orbit (thread CPU, best of ``repeat``) of the ensemble walker on each kind
-    of map from the same states: the B-spline table, the area-preserving map fitted to
-    it (``symplectic``, seam 800 n) and, if its cache exists, the published table."""
-    from hy51lib.maps import published, symplectic
-    maps = {"bspline": table, "symplectic": symplectic.build(table)}
-    if published.table_path().exists():
-        maps["published"] = published.load_or_build(verbose=False)
+    of map from the same states, for each walk length of ``horizons`` (a short walk
+    pays its start-up, a long one the steady state): the B-spline table, the
+    area-preserving map fitted to it (``symplectic``, seam 800 n), the published map
+    and the half-orbit map of ``mode`` (``maps.load``: built and cached when missing)."""
+    from hy51lib import maps
+    from hy51lib.maps import symplectic
+    kinds = {"bspline": table, "symplectic": symplectic.build(table),
+             "published": maps.load("published", HY51, mode, verbose=False),
+             "halforbit": maps.load("halforbit", HY51, mode, verbose=False, progress=False)}
     out = {}
-    for kind, m in maps.items():
+    for kind, m in kinds.items():
         fastmap.walk_many(m, th0[:2], w0[:2], 10, det, keep=4)            # compile / load
-        best = math.inf
-        for _ in range(repeat):
-            c0 = time.thread_time()
-            fastmap.walk_many(m, th0, w0, n_orbits, det, keep=4, lanes=lanes)
-            best = min(best, time.thread_time() - c0)
-        out[kind] = 1e9 * best / (len(th0) * n_orbits)
+        out[kind] = {}
+        for n_orbits in horizons:
+            best = math.inf
+            for _ in range(repeat):
+                c0 = time.thread_time()
+                fastmap.walk_many(m, th0, w0, n_orbits, det, keep=4, lanes=lanes)
+                best = min(best, time.thread_time() - c0)
+            out[kind][n_orbits] = 1e9 * best / (len(th0) * n_orbits)
     return out
 
 
@@ -222,12 +234,16 @@ def main(argv=None):
     out["ratio_huge_to_ordinary_pages"] = hp["huge_pages"] / hp["ordinary_pages"]
     print(f"8 lanes, coefficients on huge pages {hp['huge_pages']:.1f} ns/orbit, on ordinary "
           f"pages {hp['ordinary_pages']:.1f} -> ratio {out['ratio_huge_to_ordinary_pages']:.2f}")
-    kinds = kinds_ns(table, th0, w0, max(n_orb // 5, 1000), det, 8, args.repeat)
+    horizons = (10_000, max(n_orb // 5, 10_000))
+    kinds = kinds_ns(table, args.mode, th0, w0, horizons, det, 8, args.repeat)
     out["kinds_ns_per_orbit"] = kinds
-    out["ratio_to_bspline"] = {k: v / kinds["bspline"] for k, v in kinds.items()}
-    print("map kinds, 8 lanes: " + ", ".join(
-        f"{k} {v:.1f} ns/orbit ({out['ratio_to_bspline'][k]:.2f} x bspline)"
-        for k, v in kinds.items()) + "  (goal: symplectic <= 2.4 x)")
+    out["ratio_to_bspline"] = {k: {h: v[h] / kinds["bspline"][h] for h in v}
+                               for k, v in kinds.items()}
+    for h in horizons:
+        print(f"map kinds, 8 lanes, walks of {h} orbits: " + ", ".join(
+            f"{k} {v[h]:.1f} ns/orbit ({out['ratio_to_bspline'][k][h]:.2f} x bspline"
+            + (f", goal <= {KIND_GOALS[k]}" if k in KIND_GOALS else "") + ")"
+            for k, v in kinds.items()))
     peer = {"scipy_map_ns_per_orbit": scipy_map_ns(table),
             "direct_integration_ns_per_orbit_964n": direct_orbit_ns()}
     out["peers"] = peer

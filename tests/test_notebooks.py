@@ -39,6 +39,7 @@ REQUIRED = {
                  "symplectic", "published", "ode_arbiter", "verdict", "stickiness_exponent",
                  "stickiness_exponent_ci", "stickiness", "refinement", "refinement_converged"],
     "explore": ["label", "kind", "commensurability", "omega_spread_n"],
+    "ground_truth": ["zero", "sea", "body"],
 }
 
 
@@ -121,9 +122,18 @@ def _explore(doc):
     assert doc["kind"] == "regular" and doc["commensurability"] == "964:1"
 
 
+def _ground_truth(doc):
+    z, s = doc["zero"], doc["sea"]
+    p = doc["_meta"]["parameters"]
+    assert z["n_walks"] == p["zero_walks"] and z["orbits"] == p["zero_walks"] * p["zero_orbits"]
+    assert z["omega_min_n"] <= p["zero_range"][1] and z["omega_max_n"] >= p["zero_range"][0]
+    assert 0.0 <= z["retrograde_fraction"] <= 1.0
+    assert s["n_walks"] == p["sea_walks"] and doc["body"]["e"] == p["e"]
+
+
 CHECKS = {"switching": _switching, "jumping": _jumping, "island964": _island964,
           "chain": _chain, "atlas": _atlas, "sigma_e": _sigma_e, "euler3d": _euler3d,
-          "captures": _captures, "explore": _explore}
+          "captures": _captures, "explore": _explore, "ground_truth": _ground_truth}
 
 
 # ------------------------------------------------------------------------------ tests

@@ -34,7 +34,7 @@
 #
 # **Computed here** (nothing is typed in from the paper):
 #
-# 1. the table (`hy51lib.tables`): dω and δφ by direct integration (`planar.one_orbit`)
+# 1. the table (`hy51lib.maps.bspline`): dω and δφ by direct integration (`planar.one_orbit`)
 #    on a banded (ω, φ) grid, interpolated by C² cubic B-splines periodic in φ; its
 #    fidelity against fresh direct integrations at random off-grid points, and a
 #    convergence study (error and capture statistics against grid size);
@@ -99,7 +99,7 @@ published_trials = 512          # ... trials on the authors' own map (hy51lib.pu
 published_max_orbits = 250_000_000   # ... orbits per trial there
 arbiter_captures = 48           # ODE arbiter: the first captures of each map examined
 arbiter_ode_orbits = 10_000     # ... orbits of direct integration forward and backward
-arbiter_gali_orbits = 2000      # ... orbits of GALI(2) (Taylor tangent kernel)
+arbiter_gali_orbits = 10_000    # ... orbits of GALI(2) (Taylor tangent kernel)
 arbiter_map_orbits = 1_000_000  # ... orbits of the map from the state moved by 1e-10 n
 stickiness_trials = 128         # stickiness: the area-preserving map's first walks again ...
 stickiness_orbits = 50_000_000  # ... this long, the detector never stopping them
@@ -352,7 +352,9 @@ print(report.text_table(dict(zip(names, rows)), cols))
 # (t, θ, ω) → (−t, −θ, ω)) backward.  For the first `arbiter_captures` captures of
 # each map, from the map's state at the capture declaration: GALI(2) under the ODE
 # for `arbiter_gali_orbits` orbits (regular if it stays above 1e-10), the ODE forward
-# and backward for `arbiter_ode_orbits` orbits; controls: the ODE from the state at
+# and backward for `arbiter_ode_orbits` orbits, and on the forward run a second
+# indicator, the drift of its rotation number and main frequency between its halves
+# (`regular_both`: both say regular; where they disagree is counted apart); controls: the ODE from the state at
 # the capture onset, and the map from the declared state moved by 1e-10 n
 # (`hy51lib.studies.captures.arbiter`).  Fractions carry Clopper–Pearson 95 % intervals.
 # Every capture of every map is also continued on its own map for `continue_orbits`

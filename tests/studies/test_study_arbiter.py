@@ -59,6 +59,14 @@ def test_verdicts_on_known_states():
     # forward only: the same forward verdict, no backward run
     fwd = arbiter.band_task((0.3, 300.0, 298.0, 302.0, 300, HY51, False, False))
     assert fwd["leave_forward"] == cha["leave_forward"] and "leave_backward" not in fwd
+    # the second indicator on the same runs, long enough for NAFF to resolve the main
+    # frequency (1000 orbits): the island's centre keeps its frequencies, the sea does not
+    reg = arbiter.band_task((0.0, 964.0, 962.0, 966.0, 1000, HY51, False, False))
+    assert reg["regular_frequency"] is True and reg["frequency_drift"] < 1e-7
+    cha = arbiter.band_task((0.3, 300.0, 298.0, 302.0, 1000, HY51, False, False))
+    assert cha["regular_frequency"] is False and cha["rotation_drift"] > 1e-6
+    short = arbiter.band_task((0.0, 964.0, 962.0, 966.0, 20, HY51, False, False))
+    assert short["regular_frequency"] is None         # too short to split in two halves
 
 
 def _toy_case(cache):

@@ -24,6 +24,13 @@ final aphelion state):
   quiet run began), and the map itself from the declared state with ω moved by 1e-10 n
   for ``map_orbits`` orbits (does the map keep it in the band?).
 
+* a second, independent indicator of regular motion on the same forward run: the
+  drift of the rotation number and of the main frequency between its two halves
+  (``frequency.drift``, ``frequency.regular_by_frequency``); a capture is *regular by
+  both* when GALI(2) and the drift agree, and the captures where they disagree are
+  counted apart (an indicator at its resolution: a state near an island's last
+  invariant curve).
+
 Counts are reported with Clopper–Pearson 95 % intervals of the fractions.
 
 The GALI(2) verdicts and the band runs are cached apart (``arbiter-<kind>-gali`` and
@@ -39,7 +46,7 @@ import time
 
 import numpy as np
 
-from ... import HY51, fastmap, gali, planar
+from ... import HY51, fastmap, frequency, gali, planar
 from ..._validate import check_int, check_real
 from ...core.dop853 import INTEGRATOR_VERSION
 from ...run import ensemble, paths, store
@@ -49,7 +56,7 @@ __all__ = ["VERSION", "leave_orbit", "decay_law", "reverse", "gali_task", "band_
            "onset_states", "map_control", "arbiter", "clopper_pearson"]
 
 #: Bumped whenever a change alters the arbiter's verdicts (part of its cache key).
-VERSION = 1
+VERSION = 2
 
 #: What the verdicts read of each examined capture (with its index: its cache key).
 _INPUTS = ("theta", "omega", "theta0", "omega0", "capture_orbit", "last_omega")
@@ -121,12 +128,21 @@ def band_task(task):
     ``task`` = (θ rad, ω n, band lo, band hi (n), ode_orbits, body, backward,
     keep_series).  Returns ``leave_forward`` (and ``leave_backward`` with ``backward``):
     the first orbit whose aphelion spin lies outside [lo, hi], −1 if none;
-    ``ode_omega_min``, ``ode_omega_max`` (forward); with ``keep_series`` also
-    ``omega_forward`` (the aphelion spins, every orbit)."""
+    ``ode_omega_min``, ``ode_omega_max`` (forward); ``rotation_drift`` and
+    ``frequency_drift`` of the forward run's two halves and ``regular_frequency``
+    (``frequency.regular_by_frequency``; NaN, NaN and None below 32 orbits; NAFF
+    resolves the main frequency to its tolerance from about 1000 orbits: on the 964:1
+    centre its drift is 8.5e-6 cycles per orbit over 300 orbits, 3e-9 over 1000); with
+    ``keep_series`` also ``omega_forward`` (the aphelion spins, every orbit)."""
     theta, omega, lo, hi, n_ode, body, backward, keep_series = task
-    _, om_f = planar.aphelion_section(theta, omega, n_ode, body)
+    th_f, om_f = planar.aphelion_section(theta, omega, n_ode, body)
     out = {"leave_forward": leave_orbit(om_f, lo, hi),
-           "ode_omega_min": float(om_f.min()), "ode_omega_max": float(om_f.max())}
+           "ode_omega_min": float(om_f.min()), "ode_omega_max": float(om_f.max()),
+           "rotation_drift": math.nan, "frequency_drift": math.nan, "regular_frequency": None}
+    if n_ode >= 32:
+        d = frequency.drift(th_f, om_f)
+        out.update(rotation_drift=float(d.rotation_drift), frequency_drift=float(d.frequency_drift),
+                   regular_frequency=frequency.regular_by_frequency(d))
     if backward:
         _, om_b = reverse(theta, omega, n_ode, body)
         out["leave_backward"] = leave_orbit(om_b, lo, hi)
@@ -204,7 +220,9 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
     Returns
     -------
     dict
-        Counts ``n``, ``regular``, ``leaves_forward``, ``leaves_backward``, ``ode_stays``
+        Counts ``n``, ``regular`` (GALI(2)), ``regular_frequency``, ``regular_both``,
+        ``regular_gali_only``, ``regular_frequency_only`` (the second indicator, when
+        ``ode_orbits`` >= 32), ``leaves_forward``, ``leaves_backward``, ``ode_stays``
         (stays in the band forward for all ``orbits``), ``control_stays`` (the same from
         the onset state), ``map_control_stays``; ``orbits``, ``gali_orbits``; fractions'
         intervals ``*_ci``; per capture (arrays in trial order) ``trial``,
@@ -262,6 +280,12 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
                 "leave_forward": np.array([r["leave_forward"] for r in res], dtype=np.int64),
                 "leave_backward": np.array([r["leave_backward"] for r in res], dtype=np.int64),
                 "control_leave": np.array([r["leave_forward"] for r in ctl], dtype=np.int64),
+                "rotation_drift": np.array([r["rotation_drift"] for r in res], dtype=float),
+                "frequency_drift": np.array([r["frequency_drift"] for r in res], dtype=float),
+                # 1 regular, 0 not, -1 not tested (a run shorter than 32 orbits)
+                "regular_frequency": np.array([-1 if r["regular_frequency"] is None else
+                                               int(r["regular_frequency"]) for r in res],
+                                              dtype=np.int64),
                 "map_control": mc, "band_lo": lo, "band_hi": hi,
                 "example_trial": idx[:n_examples],
                 "example_map_omega": lw[:n_examples],
@@ -311,6 +335,14 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
               "ode_stays": int(np.sum(d["leave_forward"] < 0)),
               "control_stays": int(np.sum(d["control_leave"] < 0)),
               "map_control_stays": int(np.sum(d["map_control"]))}
+    if "regular_frequency" in d and idx.size and np.all(d["regular_frequency"] >= 0):
+        # the rule for "regular" (docs/physics.md): both indicators say so
+        by_gali = ~d["gali_reached"]
+        by_freq = d["regular_frequency"] == 1
+        counts.update(regular_frequency=int(np.sum(by_freq)),
+                      regular_both=int(np.sum(by_gali & by_freq)),
+                      regular_gali_only=int(np.sum(by_gali & ~by_freq)),
+                      regular_frequency_only=int(np.sum(~by_gali & by_freq)))
     out = dict(counts)
     for k, v in counts.items():
         if k != "n":

@@ -81,7 +81,7 @@ class Params:
     published_max_orbits: int = 250_000_000   # ... orbits per trial there
     arbiter_captures: int = 48            # ODE arbiter: captures examined per map (the first ones)
     arbiter_ode_orbits: int = 10_000      # ... orbits forward and backward from each
-    arbiter_gali_orbits: int = 2000       # ... orbits of GALI(2) from each
+    arbiter_gali_orbits: int = 10_000     # ... orbits of GALI(2) from each
     arbiter_map_orbits: int = 1_000_000   # ... orbits of the map control (state moved by 1e-10 n)
     stickiness_trials: int = 128          # stickiness (area-preserving map): its first walks again,
     stickiness_orbits: int = 50_000_000   # ... this long, the detector never stopping them

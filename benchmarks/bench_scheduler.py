@@ -9,10 +9,12 @@ at a grid point, the Taylor tangent kernel), run through ``run.ensemble.run_task
 ``LocalCluster`` of 1 and then 2 worker processes (one thread each), in the same run,
 after a warm-up that loads the compiled kernels in every worker.  Reported: the wall
 time of each, the summed compute of the tasks (``task_seconds``), the speed-up 1 → 2,
-the serial part of each run (its wall time less its compute shared by its workers:
-dispatching, pickling, collecting, checkpoints) and Amdahl's law T(N) = s + C / N
-(C the compute of one worker's run) extrapolated to 64 workers.  When the compute per
-task grows from 1 to 2 workers, the two shared a busy machine (``compute_ratio``).  The extrapolation
+and Amdahl's law extrapolated to 64 workers twice: with the serial fraction that the
+speed-up implies (which also holds what two busy cores of one machine cost each other:
+a lower bound on the speed-up), and with the dispatch overhead alone (the wall time of
+two workers beyond their compute shared between them: pickling, scheduling,
+collecting, checkpoints).  ``compute_ratio`` > 1: the compute per task grew from 1 to 2
+workers (shared caches, memory, clock).  The extrapolation
 assumes the cluster's workers are as fast as these and the tasks at least as many as
 the workers; the σ–e grid has 3600 tasks, the captures' ensembles 16 groups of 32 trials
 per map (at most 16 workers busy per ensemble: more help only across stages).
@@ -61,19 +63,29 @@ def main(argv=None):
     r2, w2, c2 = run(2, tasks)
     if r1 != r2:
         raise RuntimeError("the results differ between 1 and 2 workers")
-    s1, s2 = w1 - c1, w2 - c2 / 2.0        # serial part: wall less compute per worker
-    s = max(s1, s2, 0.0)
-    w64 = s + c1 / 64.0
+    S = w1 / w2
+    # Amdahl from the speed-up alone: the serial fraction f with 1 / (f + (1 - f) / 2) = S.
+    # It also holds what two busy cores lose to each other (compute_ratio > 1), so it is
+    # an upper bound on the dispatch overhead, and its extrapolation a lower bound.
+    f = min(max(2.0 / S - 1.0, 0.0), 1.0)
+    s64 = 1.0 / (f + (1.0 - f) / 64.0)
+    # the same with the per-core slowdown taken out: the overhead is what the wall time
+    # of two workers has beyond their compute shared between them
+    over = max(w2 - c2 / 2.0, 0.0)
+    f_over = over / w1
+    s64_over = 1.0 / (f_over + (1.0 - f_over) / 64.0)
     out = {"tasks": args.tasks, "orbits_per_task": args.orbits,
            "wall_seconds": {"1": w1, "2": w2}, "task_seconds": {"1": c1, "2": c2},
-           "speedup_1_to_2": w1 / w2, "compute_ratio_2_to_1": c2 / c1,
-           "serial_seconds": {"1": s1, "2": s2}, "serial_fraction": s / w1,
-           "extrapolated_wall_seconds_64": w64, "extrapolated_speedup_64": w1 / w64}
+           "speedup_1_to_2": S, "compute_ratio_2_to_1": c2 / c1,
+           "serial_fraction_from_speedup": f, "extrapolated_speedup_64_from_speedup": s64,
+           "overhead_seconds_2": over, "serial_fraction_overhead": f_over,
+           "extrapolated_speedup_64_overhead": s64_over}
     print(f"{args.tasks} GALI(2) tasks of {args.orbits} orbits: 1 worker {w1:.2f} s, "
-          f"2 workers {w2:.2f} s -> speed-up {w1 / w2:.2f} (ideal 2); tasks' compute "
-          f"{c1:.2f} s / {c2:.2f} s (ratio {c2 / c1:.2f}; 1: an idle machine)")
-    print(f"serial part {s1:.2f} s / {s2:.2f} s ({100 * s / w1:.1f} % of one worker's time) "
-          f"-> 64 workers {w64:.2f} s, speed-up {w1 / w64:.1f}")
+          f"2 workers {w2:.2f} s -> speed-up {S:.2f} (ideal 2); tasks' compute "
+          f"{c1:.2f} s / {c2:.2f} s (ratio {c2 / c1:.2f}; 1: cores that do not slow each other)")
+    print(f"Amdahl from the speed-up: serial fraction {f:.3f} -> 64 workers: speed-up "
+          f"{s64:.1f} (a lower bound); from the dispatch overhead alone ({over:.2f} s): "
+          f"{f_over:.3f} -> {s64_over:.1f}")
     print(json.dumps(out))
     return out
 

@@ -142,7 +142,7 @@ def iterate(table, theta0, omega0, n_orbits, *, stride=1, start=0):
 
     Parameters
     ----------
-    table : fast map (``tables.Table``, ``symplectic.SymplecticMap`` or
+    table : fast map (``maps.bspline.Table``, ``maps.symplectic.SymplecticMap`` or
         ``published.PublishedTable``; see ``check_map``)
     theta0 : float
         Orientation at the first aphelion, rad (any value; carried mod π).
@@ -311,7 +311,7 @@ def walk(table, theta0, omega0, max_orbits, detector=CaptureDetector(), keep=200
 
     Parameters
     ----------
-    table : tables.Table
+    table : maps.bspline.Table
     theta0, omega0 : float
         Initial aphelion state (rad; units of n).
     max_orbits : int

@@ -23,7 +23,7 @@
 # a click on the section plot starts a new orbit there; the sliders set σ, e, θ0, ω0 and
 # the number of orbits.  The fast map is shown only where a table of that body is
 # already cached (`make figures` builds the one of 2006 HY51; another body's takes
-# minutes: `hy51lib.tables.load_or_build(body)`).  Below, a rendered example: the
+# minutes: `hy51lib.maps.load("bspline", body)`).  Below, a rendered example: the
 # centre of the 964:1 island.
 
 # %% tags=["parameters"]

@@ -265,7 +265,7 @@ def _reusable_rows(table, spec, body):
     same phases, and a node whose ``w`` is bit for bit the new row's (so the copied
     row is exactly what integrating it again would give)."""
     if not isinstance(table, Table):
-        raise ValueError(f"reuse must be a hy51lib.tables.Table, got {type(table).__name__}")
+        raise ValueError(f"reuse must be a hy51lib.maps.bspline.Table, got {type(table).__name__}")
     same = (table.body.key() == body.key() and table.spec.rtol == spec.rtol
             and table.spec.atol == spec.atol
             and table.info.get("integrator", INTEGRATOR_VERSION) == INTEGRATOR_VERSION)

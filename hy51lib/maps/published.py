@@ -2,7 +2,7 @@
 
 The paper's §2 captures were computed with a Julia notebook (``Asteroid_HY51.ipynb``,
 github.com/agoldin/2006HY51).  This module is that computation in the library's
-kernels, so that its statistics can be set beside those of ``hy51lib.tables`` /
+kernels, so that its statistics can be set beside those of ``maps.bspline`` /
 ``hy51lib.fastmap`` (our banded, φ-periodic B-spline table).  What the notebook does
 (read from it; no code is copied):
 
@@ -55,7 +55,7 @@ Here the state carried is (φ, w = ω/n) as in ``hy51lib.fastmap``: φ' = φ + 2
 by at most an ulp of the unreduced phase, ~1e-12 rad at 10³ n, far below the table's
 error).  A ``PublishedTable`` is a fast map of kind ``"published"``: it is walked by
 ``fastmap.iterate`` / ``walk_many`` / ``run_ensemble`` (its kernels are
-``core.fitpack``'s), with the detector ``fastmap.capture_update`` (the same rule;
+``core.published``'s), with the detector ``fastmap.capture_update`` (the same rule;
 capture time is the orbit at which the quiet run began), so ensembles on it and on the
 B-spline table with one master seed start from the same states.
 

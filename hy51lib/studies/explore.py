@@ -63,7 +63,7 @@ def compute(params, table=None):
     ----------
     params : dict
         As returned by ``validate``.
-    table : tables.Table, optional
+    table : maps.bspline.Table, optional
         The fast map to iterate (default: ``cached_table(params)``); ignored when its
         body differs from the parameters' or the start lies outside it.
 
@@ -89,7 +89,7 @@ def compute(params, table=None):
         table = cached_table(params)
     if table is None:
         out["map_note"] = (f"no fast-map table cached for sigma={params['sigma']:g}, "
-                           f"e={params['e']:g} (tables.load_or_build builds one)")
+                           f"e={params['e']:g} (maps.load('bspline', body) builds one)")
     elif table.body != body:
         out["map_note"] = "the table given is of another body"
     elif not table.omega_min <= params["omega0"] <= table.omega_max:

@@ -157,7 +157,7 @@ class SymplecticMap(FastMap):
 
     Attributes
     ----------
-    table : tables.Table
+    table : maps.bspline.Table
         The table whose samples were fitted (also the Newton seed and the map below
         the seam).
     seam : float
@@ -189,7 +189,7 @@ class SymplecticMap(FastMap):
 
         Parameters
         ----------
-        table : tables.Table
+        table : maps.bspline.Table
         seam : float
             Spin (units of n) from which on the map is symplectic (default 800 n: see
             the module notes on accuracy); inside the table, at least 8 steps below its
@@ -210,7 +210,7 @@ class SymplecticMap(FastMap):
             generating function does not exist there: raise the seam).
         """
         if not isinstance(table, Table):
-            raise ValueError(f"table must be a hy51lib.tables.Table, got {type(table).__name__}")
+            raise ValueError(f"table must be a hy51lib.maps.bspline.Table, got {type(table).__name__}")
         seam = check_finite("seam", seam)
         for nm, x in (("lam", lam), ("ridge", ridge), ("weight_dphi", weight_dphi)):
             if not check_finite(nm, x) > 0:

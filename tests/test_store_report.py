@@ -153,3 +153,26 @@ def test_a_quantity_beyond_the_run_is_compared_by_its_bound(tmp_path):
     assert table["q5"][0] == "agrees"          # above 1.2e7, so at least the paper's 1e7
     assert table["q6"][0] == "undetermined"    # above 1.2e7 says nothing of "at least 2e7"
     assert "| q (`s.q1`) | 6.5e+06 | > 1.2e+07 |" in report.write_reproduction(root).read_text()
+
+
+def test_the_readme_glance_is_the_rendering_of_the_committed_results(tmp_path):
+    """Every number of the README's glance comes from results/paper (make report writes
+    it): the committed README is what the committed results render to, and a changed
+    result changes it."""
+    import json
+    import shutil
+    from hy51lib.publish import glance
+    root = paths.project_root()
+    text = (root / "README.md").read_text(encoding="utf-8")
+    block = text.split(glance.START + "\n", 1)[1].split(glance.END, 1)[0]
+    assert block == glance.render(root), "README glance is stale: run make report"
+    # a copy of the project with one result changed renders differently
+    for d in ("results", "reference"):
+        shutil.copytree(root / d, tmp_path / d)
+    shutil.copy(root / "README.md", tmp_path / "README.md")
+    f = tmp_path / "results" / "paper" / "euler3d.json"
+    doc = json.loads(f.read_text())
+    doc["escape_spin_rates_orbits"] = 999
+    f.write_text(json.dumps(doc))
+    glance.write_glance(tmp_path)
+    assert "(999 orbits)" in (tmp_path / "README.md").read_text(encoding="utf-8")

@@ -38,6 +38,7 @@ from pathlib import Path
 
 from ..run.paths import folders, project_root, relative
 from ..run.store import atomic_write_text
+from .glance import write_glance
 from .report import write_reproduction
 
 __all__ = ["SECTIONS", "NOTEBOOKS", "available_sections", "ci_parameters", "parameter_names",
@@ -257,11 +258,13 @@ def main(argv=None):
     run.add_argument("--scheduler", metavar="ADDRESS", default=None,
                      help="run every study's parallel work on this Dask scheduler "
                           "(tcp://host:8786; the cache folder must be shared with the workers)")
-    sub.add_parser("report", help="regenerate REPRODUCTION.md from results/paper")
+    sub.add_parser("report", help="regenerate REPRODUCTION.md and the README's glance from "
+                                  "results/paper")
     args = ap.parse_args(argv)
     root = project_root()
     if args.cmd == "report":
         print(write_reproduction(root))
+        print(write_glance(root))
         return 0
     sections = args.sections or available_sections(root)
     extra = _parse_kv(args.p)
@@ -287,6 +290,7 @@ def main(argv=None):
             failed.append(s)
     if args.mode == "paper":
         print(write_reproduction(root))
+        print(write_glance(root))
     if failed:
         print(f"failed sections: {failed}", file=sys.stderr)
         return 1

@@ -1,0 +1,131 @@
+"""The README's "Results at a glance", rendered from the committed results.
+
+Every number of the glance comes from ``results/paper/*.json`` (ours) or
+``reference/paper_values.yaml`` (the paper's); the prose around them is fixed here.
+``write_glance`` replaces the text between the README's ``<!-- glance:start -->`` and
+``<!-- glance:end -->`` markers (``make report`` does it with REPRODUCTION.md), and
+``tests/test_store_report.py`` checks that the committed README is the rendering of the
+committed results, so no number of the glance can go stale.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from ..run.outputs import load_results
+from ..run.paths import project_root
+from ..run.store import atomic_write_text
+from .report import reference_rows
+
+__all__ = ["render", "write_glance", "START", "END"]
+
+START, END = "<!-- glance:start -->", "<!-- glance:end -->"
+
+
+def _pct(x):
+    return f"{100 * x:.0f} %"
+
+
+def _e(x):
+    return f"{float(x):.1e}"
+
+
+def _paper(rows, section, key):
+    for r in rows:
+        if r["section"] == section and r["key"] == key:
+            return r.get("paper")
+    raise KeyError(f"no reference row {section}.{key}")
+
+
+def _hours(s):
+    return f"{s / 3600:.1f} h"
+
+
+def render(root=None):
+    """The glance's text (between the markers), from the results of ``root``."""
+    root = Path(root) if root is not None else project_root()
+    R = {s: load_results(s, "paper", root) for s in
+         ("island964", "jumping", "switching", "euler3d", "captures", "atlas")}
+    ref = reference_rows(root)
+    isl, jum, sw, e3, cap, atl = (R[k] for k in
+                                  ("island964", "jumping", "switching", "euler3d", "captures",
+                                   "atlas"))
+    pub, sym, bsp = cap["published"], cap["symplectic"], cap["bspline"]
+    arb = cap["ode_arbiter"]
+    ref_c = cap["refinement_converged"]
+    cs = cap["compute_seconds"]
+    pq = lambda m: ("> " + _e(m["max_orbits"])) if m["capture_orbits_q50"] is None \
+        else _e(m["capture_orbits_q50"])  # noqa: E731
+    lo_b, hi_b = (100 * x for x in ref_c["bspline"]["change_ci"])
+    lo_s, hi_s = (100 * x for x in ref_c["symplectic"]["change_ci"])
+    lowest = atl["lowest_regular_elliptic_sidewise_n"]
+    return f"""* **Reproduces (§3–§5, Figs. 3–8)**: the 964:1 island (centre {isl['center_omega_n']:.4f} n, half-widths
+  {isl['half_width_theta_rad']:.3f} rad and {isl['half_width_omega_n']:.3f} n against the paper's {_paper(ref, 'island964', 'half_width_theta_rad')} rad and {_paper(ref, 'island964', 'half_width_omega_n')} n), the sidewise chain of
+  three κ:2 resonances, the σ–e stability boundary just above σ = 0.2, the switching
+  resonance at {sw['omega_mean_n']:.2f} n ({sw['commensurability']}) and the jumping resonance ({jum['omega_high_n']:.5f} / {jum['omega_low_n']:.5f} n), the
+  3D stability of 964:1 with Ω3 librating by {e3['omega3_libration_n']:.3f} n.
+* **Does not reproduce (§2, the captures), and why**: the paper's {cap['n_trials']} walks, all captured
+  (25 % within {_e(_paper(ref, 'captures', 'capture_orbits_q25'))} orbits, 50 % within {_e(_paper(ref, 'captures', 'capture_orbits_q50'))}, two thirds into regular states), are made by
+  its interpolated map, at least at high spin.  Three maps walk the paper's protocol
+  ({cap['n_trials']} trials × {_e(cap['max_orbits'])} orbits, its detector and seeds drawn alike), and the equation
+  of motion judges their captures (captures notebook §6–8):
+  - **the authors' own map**, ported from their notebook (`hy51lib.maps.load("published", HY51)`),
+    captures {_pct(pub['fraction_captured'])} of its {pub['n_trials']} walks (q25 {_e(pub['capture_orbits_q25'])}, q50 {pq(pub)} orbits),
+    {_pct(pub['low_end_fraction'])} of them in low-spin stalls at a few spins that repeat to four digits
+    across unrelated walks; {arb['published']['regular']} of its first {arb['published']['n']} captures are *regular* under the
+    equation of motion (GALI(2) above 1e-10 for {arb['published']['gali_orbits']} orbits; {arb['published']['ode_stays']} stay in their band
+    for {_e(arb['published']['orbits'])} orbits forward), states no trajectory from the chaotic sea can reach, and
+    continued on the map for {_e(cap['continue_orbits'])} more orbits only {_pct(pub['escaped_after_capture_fraction'])} of its captures leave
+    their band: attractors of the interpolated map;
+  - **the area-preserving map** (`kind="symplectic"`, det J = 1 to round-off above 800 n)
+    declares {_pct(sym['fraction_captured'])} of its {sym['n_trials']} walks captured by {_e(sym['max_orbits'])} orbits (q25
+    {_e(sym['capture_orbits_q25'])}, q50 {pq(sym)} orbits; {_pct(sym['regular_fraction'])} of the walks in states the
+    classifier calls regular); {arb['symplectic']['n'] - arb['symplectic']['regular']} of its first {arb['symplectic']['n']} captures are *chaotic* under the
+    equation of motion, and continued on the map {_pct(sym['escaped_after_capture_fraction'])} of its captures leave their
+    band again.  Its quiet runs survive as P(τ ≥ t) ∝ t^-{cap['stickiness_exponent']:.2f} (95 % interval
+    {cap['stickiness_exponent_ci'][0]:.2f}–{cap['stickiness_exponent_ci'][1]:.2f}) over runs of {cap['stickiness']['fit_span'][0]:.0e}–{cap['stickiness']['fit_span'][1]:.1e} orbits, the power law of
+    stickiness in area-preserving maps (1.4–2 in the literature): sticky episodes of the
+    chaotic sea, not traps;
+  - **our B-spline map** lies between: {_pct(bsp['fraction_captured'])} captured (q50 {pq(bsp)} orbits), {arb['bspline']['regular']} of its
+    first {arb['bspline']['n']} captures regular under the ODE, {_pct(bsp['escaped_after_capture_fraction'])} of its captures leave again;
+    refining its grid twice in ω moves its fraction captured by 5e7 orbits from
+    {_pct(ref_c['bspline']['table'])} to {_pct(ref_c['bspline']['fine'])} (paired 95 % interval of the change {lo_b:+.0f} to {hi_b:+.0f} points), while the
+    area-preserving map's stays put ({_pct(ref_c['symplectic']['table'])} → {_pct(ref_c['symplectic']['fine'])}, {lo_s:+.0f} to {hi_s:+.0f} points).
+    On the *published* nodes both our interpolants capture as the published map does
+    ({_pct(ref_c['bspline']['published'])} and {_pct(ref_c['symplectic']['published'])} by 5e7, against its {_pct(pub['fraction_captured_by_5e7'])}): the published grid's 0.26 n step
+    at the slow end, where dω has structure on 0.1 n scales, makes most of them.
+  - **Open at low spin**: below 800 n the area-preserving map is the plain B-spline
+    table, and that is where most of the published map's captures stall, so there the
+    control is no control.  The half-orbit map (`kind="halforbit"`) is area-preserving at
+    every spin (|det J − 1| ≤ 1e-12); the protocol has not been walked on it yet, nor
+    compared with walks of the equation of motion itself (the `ground_truth` section).
+  What dominates the captures section: its stages took {_hours(sum(cs.values()))} of compute on a shared
+  2-core 2.0 GHz Xeon (`compute_seconds` in `results/paper/captures.json`): the ODE arbiter
+  of the area-preserving captures {_hours(cs['arbiter_symplectic'])} and of the B-spline ones {_hours(cs['arbiter_bspline'])}, the
+  area-preserving ensemble ({_e(sym['orbits_simulated'])} map orbits at {sym['ns_per_orbit_core']:.0f} ns per orbit and core)
+  {_hours(cs['ensemble_symplectic'])}, the refinement sequence {_hours(cs['refinement'])}.
+* **Corrected readings**: the §3 island lies at 964 n (the text's "966.5 n" contradicts
+  Fig. 3); the jumping resonance is commensurate on average: its two levels' mean is
+  {jum['centre_commensurability']} to {abs(jum['mean_spin_offset_n']):.0e} n, a period-2 orbit around the {jum['centre_commensurability']} centre, which has
+  {jum['centre_kind']} (trace {jum['centre_trace']:.2f}), not a "non-commensurate" spin; θ_ap of it is periodic
+  (one frequency holds {_pct(jum['theta_ap_power_share'])} of its variance), not "random process-like".  The 3D
+  escape in ≈ 200 orbits holds for a larger deviation of a spin rate, an offset of Ω3
+  ({e3['escape_spin_rates_orbits']} orbits); the transverse rates alone never spin the body out (up to
+  {e3['escape_rates_scale_max']:.0f}× the paper's), and tilts do ({e3['escape_tilts_orbits']} orbits).  No regular island from
+  {atl['scan_range_n'][0]:.0f} n up to {lowest:.1f} n has a stable centre (the atlas), so the paper's lowest
+  resonance end point, {lowest:.1f} n ({round(2 * lowest)}:2), is the lowest stable island there is.
+"""
+
+
+def write_glance(root=None, readme=None):
+    """Replace the README's glance by ``render``; return the README's path."""
+    root = Path(root) if root is not None else project_root()
+    path = Path(readme) if readme is not None else root / "README.md"
+    text = path.read_text(encoding="utf-8")
+    pat = re.compile(re.escape(START) + r"\n.*?" + re.escape(END), re.S)
+    if not pat.search(text):
+        raise ValueError(f"{path.name} has no {START} … {END} block")
+    new = pat.sub(lambda _: f"{START}\n{render(root)}{END}", text)
+    if new != text:
+        atomic_write_text(path, new)
+    return path

@@ -114,6 +114,24 @@ if z is not None:
         f"{z['zero_crossings']} times ({z['zero_crossings_per_1e5_orbits']:.1f} per 1e5 orbits, "
         f"in {100 * z['walks_crossing_fraction']:.0f} % of the walks).  Cost: "
         f"{z['ms_per_orbit']:.3f} ms per orbit."))
+    display(Markdown(
+        f"Of the {z['prograde_walks']} walks started prograde none went lower than "
+        f"{z['prograde_omega_min_n']:+.3f} n, and of the {z['retrograde_walks']} started "
+        f"retrograde none higher than {z['retrograde_omega_max_n']:+.3f} n: "
+        f"{100 * z['other_side_fraction']:.0f} % of the walks reached the other side by more "
+        f"than {study.SIDE_MARGIN_N:g} n.  The crossings of ω = 0 are brief touches at the "
+        f"slow end."))
+v = stats["slow_end_verdict"]
+if v is not None:
+    maps_ = [k for k in ("bspline", "symplectic", "published") if f"{k}_crosses" in v]
+    display(Markdown(
+        f"**Which map is right about ω = 0** (rule: a map agrees when its walks of the "
+        f"paper's protocol, all started prograde, reach below −{v['margin_n']:g} n exactly "
+        f"when the ODE's prograde walks do): the ODE's prograde walks "
+        f"{'do' if v['ode_prograde_crosses'] else 'do not'} cross; "
+        + "; ".join(f"{k}: lowest spin {v[f'{k}_omega_min_n']:+.3f} n, "
+                    f"{'crosses' if v[f'{k}_crosses'] else 'does not cross'}" for k in maps_)
+        + f".  Agree with the ODE: {', '.join(v['agrees']) or 'none'}."))
 
 # %% [markdown]
 # ## The sea: what the paper's detector declares on the exact dynamics

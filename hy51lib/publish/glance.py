@@ -41,11 +41,30 @@ def _hours(s):
     return f"{s / 3600:.1f} h"
 
 
+def _slow_end(gt, pub):
+    """The ground truth's finding at the slow end, when its walks have run."""
+    if gt is None or gt.get("zero") is None or gt.get("slow_end_verdict") is None:
+        return ""
+    z, v = gt["zero"], gt["slow_end_verdict"]
+    lo, hi = gt["_meta"]["parameters"]["zero_range"]
+    per = z["orbits"] // z["n_walks"]
+    return f"""
+    The equation of motion itself (`ground_truth`: {z['n_walks']} walks of {per:.1e} orbits from
+    {lo:g} … {hi:+g} n) has two chaotic seas that meet at ω = 0: its {z['prograde_walks']} prograde walks
+    reach {z['omega_max_n']:.0f} n and, in {z['prograde_walks'] * per:.1e} orbits together, never go below {z['prograde_omega_min_n']:+.3f} n;
+    its {z['retrograde_walks']} retrograde ones reach {z['omega_min_n']:.0f} n and never go above {z['retrograde_omega_max_n']:+.2f} n.  So the
+    retrograde sea is real, and on these horizons it is not reached from the prograde
+    one, which the B-spline and area-preserving maps' walks agree with (lowest
+    {v['bspline_omega_min_n']:+.3f} n); the published map's walks go from prograde starts down to
+    {v['published_omega_min_n']:.1f} n (over up to {_e(pub['max_orbits'])} orbits each: a slower leak of the dynamics is
+    not excluded yet)."""
+
+
 def render(root=None):
     """The glance's text (between the markers), from the results of ``root``."""
     root = Path(root) if root is not None else project_root()
     R = {s: load_results(s, "paper", root) for s in
-         ("island964", "jumping", "switching", "euler3d", "captures", "atlas")}
+         ("island964", "jumping", "switching", "euler3d", "captures", "atlas", "ground_truth")}
     ref = reference_rows(root)
     isl, jum, sw, e3, cap, atl = (R[k] for k in
                                   ("island964", "jumping", "switching", "euler3d", "captures",
@@ -97,8 +116,7 @@ def render(root=None):
   - **Open at low spin**: below 800 n the area-preserving map is the plain B-spline
     table, and that is where most of the published map's captures stall, so there the
     control is no control.  The half-orbit map (`kind="halforbit"`) is area-preserving at
-    every spin (|det J − 1| ≤ 1e-12); the protocol has not been walked on it yet, nor
-    compared with walks of the equation of motion itself (the `ground_truth` section).
+    every spin (|det J − 1| ≤ 1e-12); the protocol has not been walked on it yet.{_slow_end(R['ground_truth'], pub)}
   What dominates the captures section: its stages took {_hours(sum(cs.values()))} of compute on a shared
   2-core 2.0 GHz Xeon (`compute_seconds` in `results/paper/captures.json`): the ODE arbiter
   of the area-preserving captures {_hours(cs['arbiter_symplectic'])} and of the B-spline ones {_hours(cs['arbiter_bspline'])}, the

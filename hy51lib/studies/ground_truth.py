@@ -23,15 +23,16 @@ import time
 
 import numpy as np
 
-from .. import Body
+from .. import Body, fastmap
 from .._validate import check_int, check_n_orbits, check_real, check_seed, check_tol, \
     with_defaults
 from ..body import check_body
-from ..run import ensemble, paths
+from ..run import ensemble, outputs, paths
 from .captures import params as cparams
 from .captures.walks import ode_walks
 
-__all__ = ["SECTION", "DEFAULTS", "SAVED", "validate", "compute", "summarize"]
+__all__ = ["SECTION", "DEFAULTS", "SAVED", "SIDE_MARGIN_N", "validate", "compute", "summarize",
+           "slow_end_verdict"]
 
 SECTION = "ground_truth"
 
@@ -120,10 +121,16 @@ def validate(params):
     return p
 
 
-def summarize(q):
+#: How far beyond ω = 0 (units of n) a walk must go, on the side opposite its start, to
+#: count as having changed sides (the slow end's own excursions stay within ±0.11 n).
+SIDE_MARGIN_N = 1.0
+
+
+def summarize(q, omega0=None):
     """The statistics of a set of ODE walks (``studies.captures.walks.pack_quiet``'s
     arrays): the range of ω, the retrograde share, the crossings of ω = 0, and the walks
-    each detector threshold would declare captured.
+    each detector threshold would declare captured; with the walks' initial spins
+    ``omega0`` (units of n) also which side of ω = 0 each walk kept.
 
     Returns
     -------
@@ -136,6 +143,11 @@ def summarize(q):
         ``walks_crossing_fraction``; per threshold of ``quiets``: ``declared_fraction``
         (walks a detector with that threshold would declare captured within the walk)
         and ``declared_left_fraction`` (of those, the share whose quiet run then ended).
+        With ``omega0``: ``prograde_walks`` and ``retrograde_walks`` (started at ω0 > 0
+        and < 0), ``prograde_omega_min_n`` (the lowest spin any prograde walk reached)
+        and ``retrograde_omega_max_n`` (the highest of a retrograde one), and
+        ``other_side_fraction`` (walks that went more than ``SIDE_MARGIN_N`` beyond 0 on
+        the side opposite their start).
     """
     n = int(q["n_orbits"].size)
     orbits = int(q["n_orbits"].sum())
@@ -144,7 +156,17 @@ def summarize(q):
     retro = float(occ[edges[1:] <= 0.0].sum() / max(occ.sum(), 1.0))
     dec = np.asarray(q["declared"]) >= 0
     left = np.asarray(q["left"]) >= 0
+    sides = {}
+    if omega0 is not None:
+        w0 = np.asarray(omega0, dtype=float)
+        pro, ret = w0 > 0, w0 < 0
+        other = (pro & (q["omega_min"] < -SIDE_MARGIN_N)) | (ret & (q["omega_max"] > SIDE_MARGIN_N))
+        sides = {"prograde_walks": int(pro.sum()), "retrograde_walks": int(ret.sum()),
+                 "prograde_omega_min_n": float(q["omega_min"][pro].min()) if pro.any() else None,
+                 "retrograde_omega_max_n": float(q["omega_max"][ret].max()) if ret.any() else None,
+                 "other_side_fraction": float(other.mean())}
     return {
+        **sides,
         "n_walks": n,
         "orbits": orbits,
         "omega_min_n": float(q["omega_min"].min()),
@@ -177,7 +199,9 @@ def compute(params):
         ``zero`` and ``sea``: ``summarize``'s statistics of each set (None when its
         number of walks is 0), with ``seconds`` (wall time of this call) and
         ``task_seconds`` (the compute of every walk and stage, whichever run did it),
-        ``ms_per_orbit`` (task seconds per orbit); ``body`` (its parameters),
+        ``ms_per_orbit`` (task seconds per orbit); ``slow_end_verdict``
+        (``slow_end_verdict`` against ``results/<mode>/captures.json``); ``body`` (its
+        parameters),
         ``wall_seconds``.  For the plots (not saved): ``zero_walks_data`` and
         ``sea_walks_data``, the walks' arrays.
     """
@@ -202,14 +226,51 @@ def compute(params):
         q = ode_walks(body, cp, run, n_walks=n_walks, n_orbits=p[f"{which}_orbits"],
                       stage=p[f"{which}_stage"], rtol=p["rtol"],
                       omega_range=None if rng is None else tuple(rng), name=name)
-        s = summarize(q)
+        _, w0 = fastmap.initial_states(p["master_seed"], range(n_walks),
+                                       tuple(rng) if rng is not None else tuple(p["omega0_range"]))
+        s = summarize(q, w0)
         s["task_seconds"] = float(q["task_seconds"])
         s["ms_per_orbit"] = 1e3 * s["task_seconds"] / max(s["orbits"], 1)
         out[which] = s
         out[f"{which}_walks_data"] = q
+    out["slow_end_verdict"] = slow_end_verdict(out["zero"], outputs.load_results(
+        "captures", p["mode"]))
     out["wall_seconds"] = time.perf_counter() - t0
     return out
 
 
+def slow_end_verdict(zero, captures):
+    """Which fast map is right about crossing ω = 0, by a stated rule.
+
+    The ODE's prograde walks from the slow end either reach the retrograde side (more
+    than ``SIDE_MARGIN_N`` below 0) or not; a map's walks of the paper's protocol (all
+    started prograde, ``captures.json``: its ``omega_min_n``) either do or not.  A map
+    agrees with the ODE when both say the same.
+
+    Returns
+    -------
+    dict or None
+        ``ode_prograde_crosses`` (bool), per map kind found ``<kind>_omega_min_n`` and
+        ``<kind>_crosses``, and ``agrees`` (the kinds that agree); None without the
+        slow-end walks or without prograde ones among them.
+    """
+    if zero is None or not zero.get("prograde_walks"):
+        return None
+    ode = bool(zero["prograde_omega_min_n"] < -SIDE_MARGIN_N)
+    out = {"ode_prograde_crosses": ode, "ode_prograde_omega_min_n": zero["prograde_omega_min_n"],
+           "margin_n": SIDE_MARGIN_N, "agrees": []}
+    if captures is not None:
+        for kind in ("bspline", "symplectic", "published"):
+            w = (captures.get(kind) or {}).get("omega_min_n")
+            if w is None:
+                continue
+            crosses = bool(w < -SIDE_MARGIN_N)
+            out[f"{kind}_omega_min_n"] = float(w)
+            out[f"{kind}_crosses"] = crosses
+            if crosses == ode:
+                out["agrees"].append(kind)
+    return out
+
+
 #: Keys of ``compute``'s result that go into the saved JSON.
-SAVED = ("zero", "sea", "body", "wall_seconds")
+SAVED = ("zero", "sea", "slow_end_verdict", "body", "wall_seconds")

@@ -51,6 +51,13 @@ def test_summary_of_known_walks():
     assert s["declared_fraction"] == pytest.approx([2 / 3, 1 / 3])
     assert s["declared_left_fraction"][0] == pytest.approx(0.5)
     assert s["declared_left_fraction"][1] == 0.0
+    assert "other_side_fraction" not in s
+    # with the starts: walk 0 (from +2 n) went to -15 n, the other side; walk 1 (from
+    # -3 n) reached +3 n; walk 2 (from +1 n) stayed prograde
+    s = study.summarize(q, omega0=[2.0, -3.0, 1.0])
+    assert s["prograde_walks"] == 2 and s["retrograde_walks"] == 1
+    assert s["prograde_omega_min_n"] == -15.0 and s["retrograde_omega_max_n"] == 3.0
+    assert s["other_side_fraction"] == pytest.approx(2 / 3)
 
 
 def test_walks_are_the_equation_of_motion_step_by_step(tmp_path, monkeypatch):
@@ -75,3 +82,15 @@ def test_walks_are_the_equation_of_motion_step_by_step(tmp_path, monkeypatch):
     again = study.compute(p)
     assert again["zero"] == {**res["zero"], "task_seconds": again["zero"]["task_seconds"],
                              "ms_per_orbit": again["zero"]["ms_per_orbit"]}
+
+
+def test_the_slow_end_verdict_follows_its_rule():
+    zero = {"prograde_walks": 10, "prograde_omega_min_n": -0.004}
+    caps = {"bspline": {"omega_min_n": -0.012}, "published": {"omega_min_n": -301.9}}
+    v = study.slow_end_verdict(zero, caps)
+    assert v["ode_prograde_crosses"] is False and v["agrees"] == ["bspline"]
+    assert v["published_crosses"] and not v["bspline_crosses"]
+    v = study.slow_end_verdict({"prograde_walks": 3, "prograde_omega_min_n": -50.0}, caps)
+    assert v["agrees"] == ["published"]
+    assert study.slow_end_verdict({"prograde_walks": 0}, caps) is None
+    assert study.slow_end_verdict(zero, None)["agrees"] == []

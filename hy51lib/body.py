@@ -12,9 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import check_finite
+from ._validate import check_finite, check_real
 
-__all__ = ["Body", "HY51", "HY51_3D", "moments_from_ratios", "check_body"]
+__all__ = ["Body", "HY51", "HY51_3D", "moments_from_ratios", "check_body", "body_params",
+           "body_from_params", "BODY_PARAMS", "BODY_PARAMS_3D", "read_bodies"]
 
 DAYS_PER_YEAR = 365.25
 
@@ -195,3 +196,114 @@ HY51 = Body(e=0.9684, period=4.17 * DAYS_PER_YEAR, sigma=0.2, a=2.59, name="2006
 HY51_3D = Body(e=0.9684, period=4.17 * DAYS_PER_YEAR,
                moments=moments_from_ratios(0.1611, 0.3423, 0.1918), a=2.59,
                name="2006 HY51 (3D)")
+
+
+#: The names under which a section's parameters (its notebook's ``parameters`` cell) give
+#: the body: planar sections by ``sigma``, the 3D section by the principal ``moments``.
+BODY_PARAMS = ("name", "e", "period_days", "sigma", "a_au")
+BODY_PARAMS_3D = ("name", "e", "period_days", "moments", "a_au")
+
+
+def body_params(body, *, moments=False) -> dict:
+    """The parameters that give ``body`` in a section's parameters (``BODY_PARAMS``, or
+    ``BODY_PARAMS_3D`` when ``moments``); ``body_from_params`` makes the body again.
+
+    Parameters
+    ----------
+    body : Body
+    moments : bool
+        Give the principal moments ``[A, B, C]`` instead of ``sigma`` (the 3D model).
+
+    Returns
+    -------
+    dict
+        ``name``, ``e``, ``period_days`` (days), ``sigma`` or ``moments``, ``a_au`` (au,
+        or None): plain JSON values.
+    """
+    check_body(body, moments=moments)
+    d = {"name": body.name, "e": body.e, "period_days": body.period}
+    if moments:
+        d["moments"] = list(body.moments)
+    else:
+        d["sigma"] = body.sigma
+    d["a_au"] = body.a
+    return d
+
+
+def body_from_params(p, *, moments=False) -> Body:
+    """The body a section's parameters give (the keys of ``body_params``).
+
+    Parameters
+    ----------
+    p : mapping
+        Holds ``name`` (str), ``e`` in [0, 1), ``period_days`` > 0, ``sigma`` in (0, 1)
+        (or, when ``moments``, ``moments`` = [A, B, C] with A <= B <= C <= A + B) and
+        ``a_au`` > 0 or None.
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter as the section's parameters spell it, and its range.
+    """
+    keys = BODY_PARAMS_3D if moments else BODY_PARAMS
+    missing = [k for k in keys if k not in p]
+    if missing:
+        raise ValueError(f"the body's parameters {missing} are missing (a body is given by "
+                         f"{list(keys)})")
+    if not isinstance(p["name"], str) or not p["name"].strip():
+        raise ValueError(f"name must be a non-empty string (the body's name), got {p['name']!r}")
+    period = check_real("period_days", p["period_days"], 0.0, lo_open=True)
+    a = None if p["a_au"] is None else check_real("a_au", p["a_au"], 0.0, lo_open=True)
+    if moments:
+        m = p["moments"]
+        if not isinstance(m, (list, tuple)) or len(m) != 3:
+            raise ValueError(f"moments must be a list [A, B, C] of 3 positive numbers, got {m!r}")
+        return Body(e=p["e"], period=period, moments=tuple(m), a=a, name=p["name"])
+    return Body(e=p["e"], period=period, sigma=p["sigma"], a=a, name=p["name"])
+
+
+def read_bodies(text):
+    """The bodies of a bodies file (YAML text, as ``reference/bodies.yaml``), checked.
+
+    Parameters
+    ----------
+    text : str
+        A YAML mapping ``bodies: {key: entry}``; each entry gives the body's parameters
+        (``name``, ``e``, ``period_days``, ``sigma`` or ``moments``, ``a_au``), ``paper``
+        (bool: the paper's own body) and ``source`` (where the elements come from).
+
+    Returns
+    -------
+    dict
+        ``key -> {"body": Body, "params": body_params(body), "paper": bool, "source": str}``.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry and the field: a missing or unknown field, a value out of range.
+    """
+    import yaml
+
+    doc = yaml.safe_load(text)
+    if not isinstance(doc, dict) or not isinstance(doc.get("bodies"), dict) or not doc["bodies"]:
+        raise ValueError("a bodies file must hold a non-empty mapping 'bodies: {key: entry}'")
+    out = {}
+    for key, entry in doc["bodies"].items():
+        if not isinstance(entry, dict):
+            raise ValueError(f"bodies[{key!r}] must be a mapping of the body's parameters")
+        three_d = "moments" in entry
+        allowed = set(BODY_PARAMS_3D if three_d else BODY_PARAMS) | {"paper", "source"}
+        unknown = sorted(set(entry) - allowed)
+        missing = sorted(allowed - set(entry))
+        if unknown or missing:
+            raise ValueError(f"bodies[{key!r}]: unknown fields {unknown}, missing {missing}; "
+                             f"an entry has {sorted(allowed)}")
+        if not isinstance(entry["paper"], bool) or not isinstance(entry["source"], str):
+            raise ValueError(f"bodies[{key!r}]: paper must be true/false and source a text")
+        try:
+            body = body_from_params(entry, moments=three_d)
+        except ValueError as exc:
+            raise ValueError(f"bodies[{key!r}]: {exc}") from None
+        out[str(key)] = {"body": body, "params": body_params(body, moments=three_d),
+                         "paper": entry["paper"], "source": " ".join(entry["source"].split())}
+    return out

@@ -563,8 +563,8 @@ def measure_side(task):
     ----------
     task : dict
         ``island`` (Island), ``axis`` ("theta", "omega", "kick" or "kick1"),
-        ``sign`` (+1/-1), ``step``, ``tol``, ``max_distance``, ``n_orbits``; optional
-        ``body``, ``rtol``, ``atol``.  "theta"/"omega": starts (theta_c +- d, omega_c)
+        ``sign`` (+1/-1), ``step``, ``tol``, ``max_distance``, ``n_orbits``, ``body``;
+        optional ``rtol``, ``atol``.  "theta"/"omega": starts (theta_c +- d, omega_c)
         / (theta_c, omega_c +- d); "kick": start at the centre with a kick +-d at
         every perihelion (orientation not required, since a steady kick shifts the
         libration centre); "kick1": the same with a single kick at the first
@@ -581,7 +581,7 @@ def measure_side(task):
         raise ValueError(f"axis must be theta, omega, kick or kick1, got {axis!r}")
     if sign not in (1.0, -1.0):
         raise ValueError(f"sign must be +1 or -1, got {task['sign']!r}")
-    body = task.get("body", HY51)
+    body = _task_body(task)
     kw = dict(body=body, rtol=task.get("rtol", planar.DEFAULT_RTOL),
               atol=task.get("atol", planar.DEFAULT_ATOL), return_track=True)
     n_orbits = task["n_orbits"]
@@ -602,14 +602,21 @@ def measure_side(task):
     return {"axis": axis, "sign": int(sign), **b.as_dict(), "orbits": int(total[0])}
 
 
+def _task_body(task):
+    """The body of a ``run_tasks`` task: every task names its body (no default)."""
+    if "body" not in task:
+        raise ValueError("a task must name its body (task['body'], a hy51lib.Body)")
+    return check_body(task["body"])
+
+
 def section_task(task):
     """An aphelion (and perihelion) section and its verdict (a ``run_tasks`` task).
 
-    ``task``: ``theta0``, ``omega0``, ``n_orbits``; optional ``body``, ``band``,
+    ``task``: ``theta0``, ``omega0``, ``n_orbits``, ``body``; optional ``band``,
     ``island`` (then ``in_island``: :func:`section_in_island` of the section).
     Returns the arrays (small: a few hundred states) and the classifier's label.
     """
-    body = task.get("body", HY51)
+    body = _task_body(task)
     th, om, tp, op = planar.aphelion_section(task["theta0"], task["omega0"], task["n_orbits"],
                                              body, perihelia=True)
     cl = classify(th, om, tp, op, band=task.get("band", 2.0))
@@ -621,26 +628,28 @@ def section_task(task):
 
 
 def scan_task(task):
-    """:func:`scan_start` as a ``run_tasks`` task: ``task`` holds its arguments.
+    """:func:`scan_start` as a ``run_tasks`` task: ``task`` holds its arguments (``body``
+    among them).
 
     With ``keep_section`` the aphelion section of a stable start is returned too
     (``theta_ap``, ``omega_ap``), for plots.
     """
     kw = {k: task[k] for k in ("half_range", "max_order", "psi_max") if k in task}
     res = scan_start(task["theta0"], task["omega0"], task["n_orbits"],
-                     body=task.get("body", HY51), keep_section=task.get("keep_section", False),
+                     body=_task_body(task), keep_section=task.get("keep_section", False),
                      **kw)
     res["orbits"] = res["n_done"]
     return res
 
 
 def center_task(task):
-    """:func:`symmetric_center` as a ``run_tasks`` task (``theta_a``, ``omega_guess``).
+    """:func:`symmetric_center` as a ``run_tasks`` task (``theta_a``, ``omega_guess``,
+    ``body``).
 
     Returns the centre dict, or ``{"error": ...}`` when no symmetric point is found.
     """
     try:
-        c = symmetric_center(task["theta_a"], task["omega_guess"], task.get("body", HY51),
+        c = symmetric_center(task["theta_a"], task["omega_guess"], _task_body(task),
                              half_range=task.get("half_range", 0.2))
     except RuntimeError as exc:
         return {"error": str(exc)}

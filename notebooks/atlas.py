@@ -50,6 +50,11 @@
 
 # %% tags=["parameters"]
 mode = "paper"
+name = "2006 HY51"             # the body: its name ...
+e = 0.9684                     # ... orbital eccentricity
+period_days = 1523.0925        # ... orbital period (days): 4.17 yr
+sigma = 0.2                    # ... triaxiality (B - A)/C
+a_au = 2.59                    # ... semi-major axis (au; labels only)
 omega_min = 950.0            # scan range (n)
 omega_max = 1100.0
 scan_step = 0.05             # (n)
@@ -66,7 +71,8 @@ n_workers = 0                # 0: all cores
 from hy51lib.studies import atlas as study
 
 params = study.validate(dict(
-    mode=mode, omega_min=omega_min, omega_max=omega_max, scan_step=scan_step, thetas=thetas,
+    mode=mode, name=name, e=e, period_days=period_days, sigma=sigma, a_au=a_au,
+    omega_min=omega_min, omega_max=omega_max, scan_step=scan_step, thetas=thetas,
     n_orbits=n_orbits, half_range=half_range, psi_max=psi_max, max_order=max_order,
     refine_centres=refine_centres, zooms=zooms, n_workers=n_workers))
 

@@ -64,9 +64,13 @@
 
 # %% tags=["parameters"]
 mode = "paper"
+name = "2006 HY51"             # the body: its name ...
+e = 0.9684                     # ... orbital eccentricity
+period_days = 1523.0925        # ... orbital period (days): 4.17 yr
+sigma = 0.2                    # ... triaxiality (B - A)/C
+a_au = 2.59                    # ... semi-major axis (au; labels only)
 n_trials = 512                  # random-walk trials
 max_orbits = 250_000_000        # orbits per trial at most
-sigma = 0.2                     # triaxiality (B - A)/C
 master_seed = 2006              # per-trial seeds: ensemble.trial_rng(master_seed, i)
 omega0_range = [0.0, 970.0]     # initial aphelion spin, uniform (units of n)
 band_n = 2.0                    # capture detector: half-width of the band (n)

@@ -40,6 +40,11 @@
 
 # %% tags=["parameters"]
 mode = "paper"
+name = "2006 HY51"             # the body: its name ...
+e = 0.9684                     # ... orbital eccentricity
+period_days = 1523.0925        # ... orbital period (days): 4.17 yr
+sigma = 0.2                    # ... triaxiality (B - A)/C
+a_au = 2.59                    # ... semi-major axis (au; labels only)
 theta_line = 1.5707963267948966   # the scan line: pi/2 (rad)
 scan_lo = 961.0                   # scan range (n)
 scan_hi = 967.0
@@ -63,7 +68,8 @@ n_workers = 0                     # 0: all cores
 from hy51lib.studies import chain as study
 
 params = study.validate(dict(
-    mode=mode, theta_line=theta_line, scan_lo=scan_lo, scan_hi=scan_hi, scan_step=scan_step,
+    mode=mode, name=name, e=e, period_days=period_days, sigma=sigma, a_au=a_au,
+    theta_line=theta_line, scan_lo=scan_lo, scan_hi=scan_hi, scan_step=scan_step,
     scan_orbits=scan_orbits, target=target, n_orbits=n_orbits, n_per_island=n_per_island,
     seed=seed, start_scale=start_scale, omega_band=omega_band, step_theta=step_theta,
     step_omega=step_omega, tol_theta=tol_theta, tol_omega=tol_omega, max_theta=max_theta,

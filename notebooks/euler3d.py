@@ -53,6 +53,13 @@
 
 # %% tags=["parameters"]
 mode = "paper"
+name = "2006 HY51 (3D)"        # the body: its name ...
+e = 0.9684                     # ... orbital eccentricity
+period_days = 1523.0925        # ... orbital period (days): 4.17 yr
+# ... principal moments A, B, C (C = 1): the least-squares solution of the paper's
+# (B-A)/C = 0.1611, (C-A)/B = 0.3423, (C-B)/A = 0.1918 (hy51lib.body.moments_from_ratios)
+moments = [0.7039041296470945, 0.8649988183054471, 1.0]
+a_au = 2.59                    # ... semi-major axis (au; labels only)
 angles0 = [-0.01, -0.01, 3.141592653589793]   # (y1, y2, y3) at aphelion, rad: the paper's start
 omega0 = [0.01, -0.005, 964.0]                # (Ω1, Ω2, Ω3), units of n
 n_orbits = 300

@@ -28,8 +28,11 @@
 
 # %% tags=["parameters"]
 mode = "paper"
-sigma = 0.2
-e = 0.9684
+name = "2006 HY51"             # the body: its name ...
+e = 0.9684                     # ... orbital eccentricity
+period_days = 1523.0925        # ... orbital period (days): 4.17 yr
+sigma = 0.2                    # ... triaxiality (B - A)/C
+a_au = 2.59                    # ... semi-major axis (au; labels only)
 theta0 = 3.141592653589793
 omega0 = 964.0
 n_orbits = 60
@@ -42,7 +45,8 @@ import matplotlib.pyplot as plt
 from hy51lib.run import outputs
 from hy51lib.studies import explore
 
-params = explore.validate(dict(mode=mode, sigma=sigma, e=e, theta0=theta0, omega0=omega0,
+params = explore.validate(dict(mode=mode, name=name, e=e, period_days=period_days,
+                               sigma=sigma, a_au=a_au, theta0=theta0, omega0=omega0,
                                n_orbits=n_orbits))
 
 
@@ -69,9 +73,10 @@ res = explore.compute(params)
 fig, ax = plt.subplots(figsize=(6, 4))
 draw(ax, res, params)
 outputs.savefig(fig, "explore", "example", mode)
-outputs.save_results("explore", mode, {k: res[k] for k in ("label", "kind", "commensurability",
-                                                           "omega_mean_n", "omega_spread_n",
-                                                           "map_note")}, parameters=params)
+outputs.save_results("explore", mode, {k: res[k] for k in ("body", "label", "kind",
+                                                           "commensurability", "omega_mean_n",
+                                                           "omega_spread_n", "map_note")},
+                     parameters=params)
 print(f"{params['n_orbits']} orbits from theta0 = {params['theta0']:.4f} rad, "
       f"omega0 = {params['omega0']:.4f} n: {res['label']} {res['commensurability'] or ''}; "
       f"spread of omega_ap {res['omega_spread_n']:.2e} n; {res['map_note']}")

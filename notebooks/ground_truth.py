@@ -150,4 +150,4 @@ else:
 
 # %%
 outputs.save_results(study.SECTION, mode, stats,
-                     parameters={k: v for k, v in params.items() if k not in ("mode", "body")});
+                     parameters={k: v for k, v in params.items() if k != "mode"});

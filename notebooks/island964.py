@@ -45,6 +45,11 @@
 
 # %% tags=["parameters"]
 mode = "paper"
+name = "2006 HY51"             # the body: its name ...
+e = 0.9684                     # ... orbital eccentricity
+period_days = 1523.0925        # ... orbital period (days): 4.17 yr
+sigma = 0.2                    # ... triaxiality (B - A)/C
+a_au = 2.59                    # ... semi-major axis (au; labels only)
 n_trials = 20            # random starts of Fig. 3
 n_orbits = 200           # orbits per start and per stay test
 seed = 964               # master seed of the random starts
@@ -70,7 +75,8 @@ from hy51lib.studies import island964 as study
 
 t_start = time.perf_counter()
 params = study.validate(dict(
-    mode=mode, n_trials=n_trials, n_orbits=n_orbits, seed=seed, theta_spread=theta_spread,
+    mode=mode, name=name, e=e, period_days=period_days, sigma=sigma, a_au=a_au,
+    n_trials=n_trials, n_orbits=n_orbits, seed=seed, theta_spread=theta_spread,
     omega_spread=omega_spread, omega_guess=omega_guess, omega_band=omega_band,
     step_theta=step_theta, step_omega=step_omega, step_kick=step_kick, tol_theta=tol_theta,
     tol_omega=tol_omega, tol_kick=tol_kick, max_theta=max_theta, max_omega=max_omega,

@@ -32,6 +32,11 @@
 
 # %% tags=["parameters"]
 mode = "paper"
+name = "2006 HY51"             # the body: its name ...
+e = 0.9684                     # ... orbital eccentricity
+period_days = 1523.0925        # ... orbital period (days): 4.17 yr
+sigma = 0.2                    # ... triaxiality (B - A)/C
+a_au = 2.59                    # ... semi-major axis (au; labels only)
 theta0 = 1.5707963267948966   # π/2, rad: the paper's start
 omega0 = 958.57923            # units of n
 n_orbits = 80
@@ -42,7 +47,8 @@ periodogram_orbits = 400       # length of the run whose θ_ap periodogram is ta
 # %%
 from hy51lib.studies import jumping as study
 
-params = study.validate(dict(mode=mode, theta0=theta0, omega0=omega0, n_orbits=n_orbits,
+params = study.validate(dict(mode=mode, name=name, e=e, period_days=period_days, sigma=sigma,
+                             a_au=a_au, theta0=theta0, omega0=omega0, n_orbits=n_orbits,
                              rtol=rtol, atol=atol, periodogram_orbits=periodogram_orbits))
 
 # %%

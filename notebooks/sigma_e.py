@@ -48,6 +48,11 @@
 
 # %% tags=["parameters"]
 mode = "paper"
+name = "2006 HY51"             # the body: its name ...
+e = 0.9684                     # ... orbital eccentricity
+period_days = 1523.0925        # ... orbital period (days): 4.17 yr
+sigma = 0.2                    # ... triaxiality (B - A)/C
+a_au = 2.59                    # ... semi-major axis (au; labels only)
 n_sigma = 60                 # grid columns (σ)
 n_e = 60                     # grid rows (e)
 sigma_range = [0.05, 0.40]
@@ -77,7 +82,8 @@ from hy51lib.studies import sigma_e as study
 
 t_start = time.perf_counter()
 params = study.validate(dict(
-    mode=mode, n_sigma=n_sigma, n_e=n_e, sigma_range=sigma_range, e_range=e_range,
+    mode=mode, name=name, e=e, period_days=period_days, sigma=sigma, a_au=a_au,
+    n_sigma=n_sigma, n_e=n_e, sigma_range=sigma_range, e_range=e_range,
     theta0=theta0, omega0=omega0, max_orbits=max_orbits, threshold=threshold, seed=seed,
     rtol=rtol, atol=atol, check_rtol=check_rtol, check_seed=check_seed, n_scan=n_scan,
     bisect_tol=bisect_tol, bisect_tol_e=bisect_tol_e, boundary_steps=boundary_steps,

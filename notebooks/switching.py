@@ -28,6 +28,11 @@
 
 # %% tags=["parameters"]
 mode = "paper"
+name = "2006 HY51"             # the body: its name ...
+e = 0.9684                     # ... orbital eccentricity
+period_days = 1523.0925        # ... orbital period (days): 4.17 yr
+sigma = 0.2                    # ... triaxiality (B - A)/C
+a_au = 2.59                    # ... semi-major axis (au; labels only)
 theta0 = 0.7853981633974483   # π/4, rad: the paper's start
 omega0 = 1042.25               # units of n
 n_orbits = 80
@@ -37,7 +42,8 @@ atol = 1e-12
 # %%
 from hy51lib.studies import switching as study
 
-params = study.validate(dict(mode=mode, theta0=theta0, omega0=omega0, n_orbits=n_orbits,
+params = study.validate(dict(mode=mode, name=name, e=e, period_days=period_days, sigma=sigma,
+                             a_au=a_au, theta0=theta0, omega0=omega0, n_orbits=n_orbits,
                              rtol=rtol, atol=atol))
 
 # %%

@@ -1,6 +1,7 @@
 """The notebooks: each section has one, each runs in CI mode and finds the paper's science,
 each is thin (narrative, parameters, one call into its study, plots), and each rejects a
 bad parameter before it computes or writes anything."""
+import ast
 import importlib
 import json
 import math
@@ -150,6 +151,41 @@ def test_every_section_has_a_notebook_a_study_and_checks():
         assert s in REQUIRED and s in CHECKS, s
 
 
+def _parameters_cell(path):
+    """The values the cell tagged ``parameters`` of a jupytext percent notebook assigns."""
+    lines, inside = [], False
+    for line in path.read_text().splitlines():
+        if line.startswith("# %%"):
+            inside = 'tags=["parameters"]' in line
+        elif inside:
+            lines.append(line)
+    tree = ast.parse("\n".join(lines))
+    return {t.id: ast.literal_eval(node.value) for node in tree.body
+            if isinstance(node, ast.Assign) for t in node.targets}
+
+
+@pytest.mark.parametrize("section", pipeline.NOTEBOOKS)
+def test_the_parameters_cell_is_the_studys_defaults(section):
+    # The cell is what a reader edits and what -p overrides; DEFAULTS is what compute()
+    # takes: the same names and the same values, the body's among them.
+    study = importlib.import_module(f"hy51lib.studies.{section}")
+    cell = _parameters_cell(NOTEBOOK_DIR / f"{section}.py")
+    assert cell == study.DEFAULTS
+    assert set(pipeline.parameter_names(section)) == set(study.DEFAULTS)
+    assert {"name", "e", "period_days", "a_au"} <= set(cell)
+    assert ("moments" in cell) != ("sigma" in cell)
+
+
+@pytest.mark.parametrize("section", pipeline.NOTEBOOKS)
+def test_every_section_refuses_a_bad_body_before_computing(section):
+    study = importlib.import_module(f"hy51lib.studies.{section}")
+    for name, value in (("e", 1.0), ("period_days", -1.0), ("name", ""), ("a_au", 0.0)):
+        with pytest.raises(ValueError, match=name):
+            study.validate({name: value})
+    with pytest.raises(ValueError, match="eccentricity"):
+        study.validate({"eccentricity": 0.9})
+
+
 def _code_lines(path):
     """Lines of code in the code cells of a jupytext percent notebook (no blanks, no
     comments, not the ``parameters`` cell, which is data)."""
@@ -181,8 +217,12 @@ def test_notebook_runs_in_ci_mode(section):
     assert out.exists()
     doc = json.loads((ROOT / "results" / "ci" / f"{section}.json").read_text())
     assert doc["mode"] == "ci"
-    missing = [k for k in REQUIRED[section] if k not in doc]
+    missing = [k for k in REQUIRED[section] + ["body"] if k not in doc]
     assert not missing, f"{section}.json lacks {missing}"
+    # the result records the body it was computed for: the notebook's
+    cell = _parameters_cell(NOTEBOOK_DIR / f"{section}.py")
+    assert doc["body"]["name"] == cell["name"] and doc["body"]["e"] == cell["e"]
+    assert doc["body"]["period"] == cell["period_days"]
     figs = list((ROOT / "results" / "ci" / "figures").glob(f"{section}-*.png"))
     assert figs, f"no figure written by {section}"
     CHECKS[section](doc)

@@ -53,6 +53,8 @@ def _mini_root(tmp_path, rows, results):
     (tmp_path / "reference").mkdir()
     import yaml
     (tmp_path / "reference" / "paper_values.yaml").write_text(yaml.safe_dump({"rows": rows}))
+    (tmp_path / "reference" / "bodies.yaml").write_text(
+        (paths.project_root() / "reference" / "bodies.yaml").read_text())
     for sec, doc in results.items():
         outputs.save_results(sec, "paper", doc, root=tmp_path)
     return tmp_path
@@ -74,6 +76,40 @@ def test_reproduction_table_statuses(tmp_path):
                      "e": "agrees", "z": "not computed"}
     md = report.write_reproduction(root).read_text()
     assert "| Fig | a (`s.a`) | 1 | 1.05 |" in md and "not computed" in md
+
+
+def test_rows_compare_only_results_of_the_papers_body(tmp_path):
+    # The same statistic three times: of the paper's body, of another body, and recorded
+    # before results named their body (then of 2006 HY51).
+    from hy51lib.body import read_bodies
+    bodies = read_bodies((paths.project_root() / "reference" / "bodies.yaml").read_text())
+    row = {"where": "Fig", "quantity": "a", "key": "a", "paper": 1.0, "compare": "abs",
+           "tolerance": 0.1}
+    rows = [dict(row, section=s) for s in ("p", "o", "l")]
+    root = _mini_root(tmp_path, rows, {
+        "p": {"body": bodies["hy51"]["body"].as_dict(), "a": 1.5},
+        "o": {"body": bodies["phaethon"]["body"].as_dict(), "a": 1.0},
+        "l": {"a": 1.02}})
+    table = {r["section"]: (r["status"], r["ours"]) for r in report.reproduction_table(root)}
+    assert table == {"p": ("differs", 1.5), "o": ("other body", 1.0), "l": ("agrees", 1.02)}
+    # the body's name and a do not change a result: HY51 renamed is still the paper's
+    renamed = HY51.replace(name="another label", a=None).as_dict()
+    assert report.is_paper_body({"body": renamed}, root)
+    assert not report.is_paper_body({"body": HY51.replace(e=0.98).as_dict()}, root)
+
+
+def test_the_bodies_file():
+    from hy51lib import HY51_3D
+    from hy51lib.body import read_bodies
+    text = (paths.project_root() / "reference" / "bodies.yaml").read_text()
+    b = read_bodies(text)
+    assert b["hy51"]["body"] == HY51 and b["hy51-3d"]["body"].key() == HY51_3D.key()
+    assert {k for k, v in b.items() if v["paper"]} == {"hy51", "hy51-3d"}
+    assert b["phaethon"]["body"].e == 0.89 and "assumed" in b["phaethon"]["source"]
+    for bad, field in (("e: 0.890", "e: 1.5"), ("sigma: 0.1", "sigma: 0.1\n    colour: red"),
+                       ("paper: false\n    source: >-\n      a = 1.271", "source: >-\n      a = 1.271")):
+        with pytest.raises(ValueError, match="phaethon"):
+            read_bodies(text.replace(bad, field) if bad in text else text + "!")
 
 
 def test_save_results_jsonable(tmp_path):

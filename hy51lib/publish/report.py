@@ -2,6 +2,8 @@
 
 The paper's values live in one data file, ``reference/paper_values.yaml``; ours come
 only from ``results/paper/*.json``.  ``write_reproduction()`` puts them side by side.
+A row compares only a result of one of the paper's own bodies (``paper: true`` in
+``reference/bodies.yaml``); a result of another body is listed with status *other body*.
 """
 from __future__ import annotations
 
@@ -9,11 +11,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..body import Body, read_bodies
 from ..run.paths import project_root
-from ..run.outputs import load_results
+from ..run.outputs import load_results, recorded_body
 from ..run.store import atomic_write_text
 
-__all__ = ["reference_rows", "reproduction_table", "write_reproduction"]
+__all__ = ["reference_rows", "paper_bodies", "is_paper_body", "reproduction_table",
+           "write_reproduction"]
 
 
 # ----------------------------------------------------------------------------- table
@@ -23,6 +27,24 @@ def reference_rows(root=None):
     import yaml
     root = Path(root) if root is not None else project_root()
     return yaml.safe_load((root / "reference" / "paper_values.yaml").read_text())["rows"]
+
+
+def paper_bodies(root=None):
+    """The paper's own bodies (``paper: true`` in ``reference/bodies.yaml``), by key."""
+    root = Path(root) if root is not None else project_root()
+    bodies = read_bodies((root / "reference" / "bodies.yaml").read_text())
+    return {k: v["body"] for k, v in bodies.items() if v["paper"]}
+
+
+def is_paper_body(doc, root=None):
+    """Whether a results document is of one of the paper's bodies (by the parameters that
+    change a result, ``Body.key``).  A document that records no body was written when
+    every section was of 2006 HY51: it is."""
+    rec = recorded_body(doc)
+    if rec is None:
+        return True
+    key = Body.from_dict(rec).key()
+    return any(b.key() == key for b in paper_bodies(root).values())
 
 
 def _lookup(doc, key):
@@ -133,6 +155,12 @@ def reproduction_table(root=None, mode="paper"):
         if sec not in cache:
             cache[sec] = load_results(sec, mode, root)
         doc = cache[sec]
+        if doc is not None and not is_paper_body(doc, root):
+            rows.append({**row, "ours": _lookup(doc, row["key"]),
+                         "ours_text": _fmt(_lookup(doc, row["key"])), "difference": "—",
+                         "status": "other body",
+                         "commit": doc.get("_meta", {}).get("commit")})
+            continue
         ours = None if doc is None else _lookup(doc, row["key"])
         bound = None if doc is None or ours is not None or not row.get("unreached") else \
             _lookup(doc, row["unreached"])
@@ -160,7 +188,8 @@ def write_reproduction(root=None, mode="paper", path=None):
              "has a note); *reported* — the paper states no value to compare with (its "
              "paper column is empty); *undetermined* — ours was not reached within the run "
              "(\"> bound\") and the bound does not decide; *not computed* — its section has "
-             "not run in paper mode yet.", "",
+             "not run in paper mode yet; *other body* — the result is of a body that is not "
+             "the paper's (`reference/bodies.yaml`), so nothing is compared.", "",
              "| where | quantity | paper | ours | difference | tolerance | status |",
              "|---|---|---|---|---|---|---|"]
     for r in rows:

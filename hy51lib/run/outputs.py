@@ -15,7 +15,7 @@ from .paths import folders, project_root
 from .store import atomic_write_text, to_jsonable
 
 __all__ = ["save_results", "load_results", "savefig", "provenance", "versions", "lock_state",
-           "lock_pins", "LIBRARIES", "LOCK_FILE"]
+           "lock_pins", "LIBRARIES", "LOCK_FILE", "recorded_body"]
 
 
 def _git_commit(root):
@@ -124,6 +124,12 @@ def save_results(section, mode, stats, parameters=None, root=None) -> Path:
                      "parameters": to_jsonable(parameters or {})}}
     atomic_write_text(out, json.dumps(doc, indent=2, sort_keys=False) + "\n")
     return out
+
+
+def recorded_body(doc):
+    """The body a results document records (``Body.as_dict``), or None for a document
+    written before results recorded their body (then every section was of 2006 HY51)."""
+    return doc.get("body") if isinstance(doc, dict) else None
 
 
 def load_results(section, mode="paper", root=None):

@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from .. import HY51, catalogue, islands
+from ..body import Body, body_from_params, body_params
 from .._validate import with_defaults, check_flag, check_int, check_real
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, outputs, paths, store
@@ -38,6 +39,7 @@ SECTION = "atlas"
 #: The paper's parameters (the notebook's ``parameters`` cell).
 DEFAULTS = dict(
     mode="paper",
+    **body_params(HY51),         # name, e, period_days, sigma, a_au: the paper's body
     omega_min=950.0,             # scan range (n)
     omega_max=1100.0,
     scan_step=0.05,              # (n)
@@ -57,7 +59,7 @@ CAPTURES_MODE = "paper"
 
 #: The statistics of ``results/<mode>/atlas.json``, in the order they are written.
 RESULT_KEYS = (
-    "n_islands", "n_regular", "n_switching", "n_jumping", "n_regular_aligned",
+    "body", "n_islands", "n_regular", "n_switching", "n_jumping", "n_regular_aligned",
     "n_regular_sidewise", "n_resonances", "n_single_start_islands", "scan_step_n",
     "scan_range_n", "scan_lines_rad", "n_orbits", "n_starts", "n_stable_starts",
     "n_centres_refined", "n_regular_elliptic", "lowest_regular_aligned_n",
@@ -95,6 +97,7 @@ def validate(params):
     """
     p = with_defaults(params, DEFAULTS)
     out = {"mode": paths.check_mode(p["mode"])}
+    out.update(body_params(body_from_params(p)))
     out["omega_min"] = check_real("omega_min", p["omega_min"], 0.0, 1e5, lo_open=True)
     out["omega_max"] = check_real("omega_max", p["omega_max"], out["omega_min"], 1e5)
     out["scan_step"] = check_real("scan_step", p["scan_step"], 0.0, 10.0, lo_open=True)
@@ -138,14 +141,15 @@ def _scan(p, cache, workers):
     and the sections of the stable starts, ``sec_theta``/``sec_omega`` (n_stable, n_orbits+1)."""
     n_w = int(round((p["omega_max"] - p["omega_min"]) / p["scan_step"])) + 1
     omegas = p["omega_min"] + p["scan_step"] * np.arange(n_w)
+    body = body_from_params(p)
     starts = [dict(theta0=float(t), omega0=float(w), n_orbits=p["n_orbits"],
                    half_range=p["half_range"], psi_max=p["psi_max"], max_order=p["max_order"],
-                   keep_section=True)
+                   keep_section=True, body=body)
               for t in p["thetas"] for w in omegas]
     key = dict(section=SECTION + "-scan", omega_min=p["omega_min"], omega_max=p["omega_max"],
                step=p["scan_step"], thetas=list(p["thetas"]), n_orbits=p["n_orbits"],
                half_range=p["half_range"], psi_max=p["psi_max"], max_order=p["max_order"],
-               body=HY51, integrator=INTEGRATOR_VERSION, islands=islands.ISLANDS_VERSION)
+               body=body, integrator=INTEGRATOR_VERSION, islands=islands.ISLANDS_VERSION)
 
     def run():
         w0, c0 = time.perf_counter(), time.process_time()
@@ -209,7 +213,8 @@ def _centres(p, cache, workers, scan_key, rows, ref_idx):
         w0, c0 = time.perf_counter(), time.process_time()
         res = ensemble.run_tasks(islands.center_task,
                                  [dict(theta_a=rows[j]["line_theta_rad"] % math.pi,
-                                       omega_guess=rows[j]["center_omega_n"], half_range=0.2)
+                                       omega_guess=rows[j]["center_omega_n"], half_range=0.2,
+                                       body=body_from_params(p))
                                   for j in ref_idx], n_workers=workers, desc="centres")
         return dict(ok=np.array(["error" not in r for r in res]),
                     omega=np.array([r.get("omega", np.nan) for r in res]),
@@ -273,11 +278,15 @@ def _captures_check(p, rows):
         ``n_stable`` (end states on such islands).
     """
     doc = outputs.load_results("captures", CAPTURES_MODE)
-    ends = _capture_end_states(doc)
+    theirs = None if doc is None else outputs.recorded_body(doc)
+    other = theirs is not None and Body.from_dict(theirs).key() != body_from_params(p).key()
+    ends = None if other else _capture_end_states(doc)
     frac = frac_in_range = None
     lowest = comm = None
     n_stable = 0
     note = (f"results/{CAPTURES_MODE}/captures.json does not exist yet" if doc is None else
+            f"results/{CAPTURES_MODE}/captures.json is of another body ({theirs['name']})"
+            if other else
             "captures.json has no end-state list (end_states.theta_ap_rad/omega_ap_n)"
             if ends is None else None)
     if ends is not None:
@@ -361,6 +370,7 @@ def compute(params):
     orbits = int(scan["orbits"]) + int(cent["orbits"])
     cpu = float(scan["cpu_seconds"]) + float(cent["cpu_seconds"])
     return {
+        "body": body_from_params(p).as_dict(),
         "n_islands": len(rows),
         "n_regular": kinds.count("regular"),
         "n_switching": kinds.count("switching"),

@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from .. import HY51, catalogue, islands
+from ..body import body_from_params, body_params
 from .._validate import with_defaults, check_int, check_real, check_seed
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, paths, store
@@ -33,6 +34,7 @@ SECTION = "chain"
 #: The paper's parameters (the notebook's ``parameters`` cell).
 DEFAULTS = dict(
     mode="paper",
+    **body_params(HY51),      # name, e, period_days, sigma, a_au: the paper's body
     theta_line=math.pi / 2,   # the scan line (rad)
     scan_lo=961.0,            # scan range (n)
     scan_hi=967.0,
@@ -55,7 +57,7 @@ DEFAULTS = dict(
 
 #: The statistics of ``results/<mode>/chain.json``, in the order they are written.
 RESULT_KEYS = (
-    "centers_n", "commensurabilities", "half_widths_omega_n", "half_widths_theta_rad",
+    "body", "centers_n", "commensurabilities", "half_widths_omega_n", "half_widths_theta_rad",
     "half_widths_omega_plus_n", "half_widths_omega_minus_n", "half_widths_theta_plus_rad",
     "half_widths_theta_minus_rad", "bisection_tolerance", "center_traces", "center_elliptic",
     "scan_centres", "center_labels", "n_resonances", "all_sidewise", "scan_islands",
@@ -71,7 +73,8 @@ def validate(params):
     Parameters
     ----------
     params : dict
-        Any subset of ``DEFAULTS``.
+        Any subset of ``DEFAULTS``; the body as ``body.body_from_params`` reads it
+        (``name``, ``e``, ``period_days``, ``sigma``, ``a_au``).
 
     Returns
     -------
@@ -86,6 +89,7 @@ def validate(params):
     """
     p = with_defaults(params, DEFAULTS)
     out = {"mode": paths.check_mode(p["mode"])}
+    out.update(body_params(body_from_params(p)))
     th = check_real("theta_line", p["theta_line"], 0.0, math.pi)
     if abs(th - math.pi / 2) > 1e-9:
         # the chain is sidewise: its symmetric centres lie on theta_ap = pi/2 (mod pi)
@@ -121,7 +125,8 @@ def _scan(p, cache, base_key, workers):
         w0, c0 = time.perf_counter(), time.process_time()
         res = ensemble.run_tasks(islands.scan_task,
                                  [dict(theta0=p["theta_line"], omega0=float(w),
-                                       n_orbits=p["scan_orbits"]) for w in omegas],
+                                       n_orbits=p["scan_orbits"], body=base_key["body"])
+                                  for w in omegas],
                                  n_workers=workers, desc="scan")
         cols = {k: np.array([np.nan if r[k] is None else r[k] for r in res], dtype=float)
                 for k in ("omega0", "omega_mean", "theta_dev", "n_done")}
@@ -145,7 +150,8 @@ def _centres(p, cache, base_key, workers, scan_key, side_k2, kappas):
         w0, c0 = time.perf_counter(), time.process_time()
         guesses = [0.5 * (side_k2[k]["omega_lo"] + side_k2[k]["omega_hi"]) for k in kappas]
         res = ensemble.run_tasks(islands.center_task,
-                                 [dict(theta_a=p["theta_line"], omega_guess=g) for g in guesses],
+                                 [dict(theta_a=p["theta_line"], omega_guess=g, body=base_key["body"])
+                                  for g in guesses],
                                  n_workers=workers, desc="centres")
         return dict(ok=np.array(["error" not in r for r in res]),
                     omega=np.array([r.get("omega", np.nan) for r in res]),
@@ -174,7 +180,7 @@ def _islands(p, cache, base_key, workers, scan_key, chosen, centre_of):
                                omega_band=p["omega_band"]) for c in centres]
         # four rays per island, in the order (theta +, theta -, omega +, omega -)
         sides = [dict(island=isl, axis=a, sign=s, step=st, tol=tol, max_distance=mx,
-                      n_orbits=n_orbits)
+                      n_orbits=n_orbits, body=base_key["body"])
                  for isl in isls
                  for a, st, tol, mx in (("theta", p["step_theta"], p["tol_theta"], p["max_theta"]),
                                         ("omega", p["step_omega"], p["tol_omega"], p["max_omega"]))
@@ -190,13 +196,13 @@ def _islands(p, cache, base_key, workers, scan_key, chosen, centre_of):
             hw_t = 0.5 * (b[0]["value"] + b[1]["value"])
             hw_w = 0.5 * (b[2]["value"] + b[3]["value"])
             starts.append(dict(theta0=isl.theta_c, omega0=isl.omega_c, n_orbits=n_orbits,
-                               island=isl, j=j))
+                               island=isl, j=j, body=base_key["body"]))
             for i in range(n_per):
                 rng = ensemble.trial_rng(p["seed"], j * 1000 + i)
                 starts.append(dict(
                     theta0=isl.theta_c + p["start_scale"] * hw_t * rng.uniform(-1, 1),
                     omega0=isl.omega_c + p["start_scale"] * hw_w * rng.uniform(-1, 1),
-                    n_orbits=n_orbits, island=isl, j=j))
+                    n_orbits=n_orbits, island=isl, j=j, body=base_key["body"]))
         secs = ensemble.run_tasks(islands.section_task, starts, n_workers=workers,
                                   desc="Fig. 4")
         orbits = sum(b["orbits"] for b in bounds) + sum(s["orbits"] for s in secs)
@@ -260,7 +266,7 @@ def compute(params):
     p = validate(params)
     cache = paths.cache_folder(p["mode"], SECTION)
     workers = p["n_workers"] or ensemble.default_workers()
-    base_key = dict(body=HY51, integrator=INTEGRATOR_VERSION, islands=islands.ISLANDS_VERSION)
+    base_key = dict(body=body_from_params(p), integrator=INTEGRATOR_VERSION, islands=islands.ISLANDS_VERSION)
 
     scan_key, scan = _scan(p, cache, base_key, workers)
     keys = list(zip(scan["label"], scan["comm"]))
@@ -318,6 +324,7 @@ def compute(params):
         return [0.5 * (hw[(j, a)][1]["value"] + hw[(j, a)][-1]["value"]) for j in range(n_isl)]
 
     return {
+        "body": base_key["body"].as_dict(),
         "centers_n": [float(x) for x in data["centre_omega"]],
         "commensurabilities": comms,
         "half_widths_omega_n": mean_side("omega"),

@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from .. import HY51_3D, euler3d, planar
+from ..body import body_from_params, body_params
 from .._validate import (with_defaults, check_names, check_int, check_n_orbits, check_real, check_tol,
                          check_vec3)
 from ..bisect import bisect_boundary
@@ -37,6 +38,9 @@ WIN = 20
 #: The paper's parameters (the notebook's ``parameters`` cell).
 DEFAULTS = dict(
     mode="paper",
+    # name, e, period_days, moments [A, B, C] (the least-squares solution of the paper's
+    # three ratios, body.moments_from_ratios), a_au: the paper's body
+    **body_params(HY51_3D, moments=True),
     angles0=[-0.01, -0.01, 3.141592653589793],   # (y1, y2, y3) at aphelion, rad
     omega0=[0.01, -0.005, 964.0],                # (Ω1, Ω2, Ω3), units of n
     n_orbits=300,
@@ -77,7 +81,9 @@ def validate(params):
     ----------
     params : dict
         Any of the keys of ``DEFAULTS`` (missing ones take the paper's values):
-        ``mode`` ("paper" or "ci"); ``angles0`` (3 finite angles, rad), ``omega0`` (3
+        ``mode`` ("paper" or "ci"); the body (``name``, ``e`` in [0, 1),
+        ``period_days`` > 0, ``moments`` [A, B, C] with A <= B <= C <= A + B, ``a_au`` > 0
+        or None: ``body.body_from_params``); ``angles0`` (3 finite angles, rad), ``omega0`` (3
         finite body rates, units of n, Ω3 in (0, 1e5]); ``n_orbits``,
         ``escape_orbits_max`` (integers >= 1); ``rtol`` in [1e-16, 1e-3], ``atol`` in
         [0, 1e-3]; ``escape_grid_points`` (integer in [2, 1000]); ``escape_families``
@@ -98,6 +104,7 @@ def validate(params):
     """
     p = with_defaults(params, DEFAULTS)
     p["mode"] = paths.check_mode(p["mode"])
+    p.update(body_params(body_from_params(p, moments=True), moments=True))
     p["angles0"] = check_vec3("angles0", p["angles0"], "rad").tolist()
     p["omega0"] = check_vec3("omega0", p["omega0"], "units of n").tolist()
     check_real("omega0[2]", p["omega0"][2], 0.0, 1e5, lo_open=True)
@@ -348,7 +355,7 @@ def compute(params):
     """
     p = validate(params)
     t_start = time.perf_counter()
-    body = HY51_3D
+    body = body_from_params(p, moments=True)
     cache = paths.cache_folder(p["mode"], SECTION)
     workers = p["n_workers"] or ensemble.default_workers()
     rtol, atol = p["rtol"], p["atol"]
@@ -493,6 +500,7 @@ def compute(params):
     head = summ.get("paper") or next(iter(summ.values()))
     ms_per_orbit = 1e3 * float(f8["seconds"]) / max(p["n_orbits"], 1)
     res = {
+        "body": body.as_dict(),
         "n_orbits": int(p["n_orbits"]),
         "omega3_libration_n": lib["omega3_half_p2p_n"],
         "pitch_libration_rad": lib["pitch_half_p2p_rad"],

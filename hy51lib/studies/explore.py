@@ -15,37 +15,36 @@ import numpy as np
 
 from .. import classify, fastmap, planar
 from ..maps import bspline
-from .._validate import with_defaults, check_int, check_real
-from ..body import HY51
+from .._validate import check_int, check_start, with_defaults
+from ..body import HY51, body_from_params, body_params
 from ..run.paths import check_mode
 
 __all__ = ["DEFAULTS", "validate", "body_of", "cached_table", "compute"]
 
 #: The paper's body and the 964:1 island's centre (θ_ap = π, ω = 964 n).
-DEFAULTS = {"mode": "paper", "sigma": HY51.sigma, "e": HY51.e, "theta0": math.pi,
-            "omega0": 964.0, "n_orbits": 60}
+DEFAULTS = {"mode": "paper", **body_params(HY51), "theta0": math.pi, "omega0": 964.0,
+            "n_orbits": 60}
 
 
 def validate(params):
     """Check the explorer's parameters; return them with defaults filled in.
 
-    Raises ``ValueError`` naming the parameter and its range: ``sigma`` in (0, 1),
-    ``e`` in [0, 0.999], ``theta0`` finite (rad), ``omega0`` in [-2000, 2000] (units of n),
-    ``n_orbits`` an integer in [5, 5000] (the classifier needs >= 4 orbits), ``mode``
-    in ("paper", "ci").
+    Raises ``ValueError`` naming the parameter and its range: the body (``name``, ``e``
+    in [0, 1), ``period_days`` > 0, ``sigma`` in (0, 1), ``a_au`` > 0 or None, as
+    ``body.body_from_params`` reads them), ``theta0`` finite (rad), ``omega0`` in
+    [-1e5, 1e5] (units of n: the spins of any body's chaotic sea), ``n_orbits`` an
+    integer in [5, 5000] (the classifier needs >= 4 orbits), ``mode`` in ("paper", "ci").
     """
     p = with_defaults(params, DEFAULTS)
-    return {"mode": check_mode(p["mode"]),
-            "sigma": check_real("sigma", p["sigma"], 0.0, 1.0, lo_open=True, hi_open=True),
-            "e": check_real("e", p["e"], 0.0, 0.999),
-            "theta0": check_real("theta0", p["theta0"]),
-            "omega0": check_real("omega0", p["omega0"], -2000.0, 2000.0),
+    theta0, omega0 = check_start(p["theta0"], p["omega0"])
+    return {"mode": check_mode(p["mode"]), **body_params(body_from_params(p)),
+            "theta0": theta0, "omega0": omega0,
             "n_orbits": check_int("n_orbits", p["n_orbits"], 5, 5000)}
 
 
 def body_of(params):
-    """The body of the parameters: 2006 HY51's period, with their σ and e."""
-    return HY51.replace(sigma=params["sigma"], e=params["e"])
+    """The body of the parameters (``body.body_from_params``)."""
+    return body_from_params(params)
 
 
 def cached_table(params):
@@ -70,7 +69,7 @@ def compute(params, table=None):
     Returns
     -------
     dict
-        ``theta_ap``, ``omega_ap`` (shape (n_orbits + 1,): θ_ap mod π in rad, ω_ap in
+        ``body`` (``Body.as_dict``), ``theta_ap``, ``omega_ap`` (shape (n_orbits + 1,): θ_ap mod π in rad, ω_ap in
         units of n, by direct integration), ``label``, ``kind``, ``commensurability``
         (the classifier's verdict), ``omega_mean_n``, ``omega_spread_n``, and
         ``map_theta_ap``, ``map_omega_ap`` (the fast map from the same start; None when
@@ -81,7 +80,7 @@ def compute(params, table=None):
     th, om, thp, omp = planar.aphelion_section(params["theta0"], params["omega0"],
                                                params["n_orbits"], body, perihelia=True)
     verdict = classify.classify(th, om, thp, omp)
-    out = {"theta_ap": np.mod(th, math.pi), "omega_ap": om, "label": verdict.label,
+    out = {"body": body.as_dict(), "theta_ap": np.mod(th, math.pi), "omega_ap": om, "label": verdict.label,
            "kind": verdict.kind, "commensurability": verdict.commensurability,
            "omega_mean_n": float(np.mean(om)), "omega_spread_n": float(np.ptp(om)),
            "map_theta_ap": None, "map_omega_ap": None}
@@ -90,7 +89,7 @@ def compute(params, table=None):
     if table is None:
         out["map_note"] = (f"no fast-map table cached for sigma={params['sigma']:g}, "
                            f"e={params['e']:g} (maps.load('bspline', body) builds one)")
-    elif table.body != body:
+    elif table.body.key() != body.key():
         out["map_note"] = "the table given is of another body"
     elif not table.omega_min <= params["omega0"] <= table.omega_max:
         out["map_note"] = (f"omega0 outside the table ({table.omega_min:g} to "

@@ -23,10 +23,10 @@ import time
 
 import numpy as np
 
-from .. import Body, fastmap
+from .. import HY51, fastmap
 from .._validate import check_int, check_n_orbits, check_real, check_seed, check_tol, \
     with_defaults
-from ..body import check_body
+from ..body import body_from_params, body_params
 from ..run import ensemble, outputs, paths
 from .captures import params as cparams
 from .captures.walks import ode_walks
@@ -40,11 +40,7 @@ SECTION = "ground_truth"
 #: and detector, the captures' master seed and starts.
 DEFAULTS = dict(
     mode="paper",
-    name="2006 HY51",
-    e=0.9684,
-    a_au=2.59,                  # semi-major axis (AU; recorded, no result depends on it)
-    period_days=1523.0925,      # orbital period (days): 4.17 yr
-    sigma=0.2,                  # (B - A)/C
+    **body_params(HY51),        # name, e, period_days, sigma, a_au: the paper's body
     master_seed=2006,
     omega0_range=[0.0, 970.0],  # the paper's starts (units of n)
     band_n=2.0,                 # capture detector: half-width of the band (n)
@@ -96,11 +92,7 @@ def validate(params):
     """
     p = with_defaults(params, DEFAULTS)
     p["mode"] = paths.check_mode(p["mode"])
-    if not isinstance(p["name"], str):
-        raise ValueError(f"name must be a string, got {p['name']!r}")
-    p["a_au"] = check_real("a_au", p["a_au"], 0.0, lo_open=True)
-    p["body"] = check_body(Body(e=p["e"], period=p["period_days"], sigma=p["sigma"],
-                                a=p["a_au"], name=p["name"]))
+    p.update(body_params(body_from_params(p)))
     p["master_seed"] = check_seed(p["master_seed"], "master_seed")
     p["omega0_range"] = _range(p, "omega0_range")
     p["zero_range"] = _range(p, "zero_range")
@@ -205,10 +197,10 @@ def compute(params):
         ``wall_seconds``.  For the plots (not saved): ``zero_walks_data`` and
         ``sea_walks_data``, the walks' arrays.
     """
-    p = validate(params) if "body" not in params else params
+    p = validate(params)
     t0 = time.perf_counter()
-    body = p["body"]
-    cp = cparams.validate(dict(mode=p["mode"], sigma=body.sigma, master_seed=p["master_seed"],
+    body = body_from_params(p)
+    cp = cparams.validate(dict(mode=p["mode"], **body_params(body), master_seed=p["master_seed"],
                                omega0_range=p["omega0_range"], band_n=p["band_n"],
                                rate_rad_per_day=p["rate_rad_per_day"],
                                quiet_orbits=p["quiet_orbits"],

@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from .. import HY51, islands
+from ..body import body_from_params, body_params
 from .._validate import with_defaults, check_int, check_n_orbits, check_real, check_seed
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import ensemble, paths, store
@@ -30,6 +31,7 @@ SECTION = "island964"
 #: The paper's parameters (those of the notebook's ``parameters`` cell).
 DEFAULTS = dict(
     mode="paper",
+    **body_params(HY51),  # name, e, period_days, sigma, a_au: the paper's body
     n_trials=20,          # random starts of Fig. 3
     n_orbits=200,         # orbits per start and per stay test
     seed=964,             # master seed of the random starts
@@ -67,7 +69,9 @@ def validate(params):
     Parameters
     ----------
     params : dict
-        Any subset of ``DEFAULTS`` (missing entries take the paper's values).
+        Any subset of ``DEFAULTS`` (missing entries take the paper's values); the body
+        as ``body.body_from_params`` reads it (``name``, ``e``, ``period_days``,
+        ``sigma``, ``a_au``).
 
     Returns
     -------
@@ -82,6 +86,7 @@ def validate(params):
     """
     p = with_defaults(params, DEFAULTS)
     out = {"mode": paths.check_mode(p["mode"])}
+    out.update(body_params(body_from_params(p)))
     out["n_trials"] = check_int("n_trials", p["n_trials"], 1, 100_000)
     out["n_orbits"] = check_n_orbits(p["n_orbits"], "n_orbits", minimum=2)
     out["seed"] = check_seed(p["seed"])
@@ -112,13 +117,15 @@ def _cache_key(p):
                 steps=[p["step_theta"], p["step_omega"], p["step_kick"]],
                 tols=[p["tol_theta"], p["tol_omega"], p["tol_kick"]],
                 maxima=[p["max_theta"], p["max_omega"], p["max_kick"]],
-                body=HY51, integrator=INTEGRATOR_VERSION, islands=islands.ISLANDS_VERSION)
+                body=body_from_params(p), integrator=INTEGRATOR_VERSION,
+                islands=islands.ISLANDS_VERSION)
 
 
 def _integrate(p, workers):
     """Centre, Fig. 3 sections and the eight ray bisections, as a dict of arrays (cached)."""
     w0, c0 = time.perf_counter(), time.process_time()
-    centre = islands.symmetric_center(0.0, p["omega_guess"], HY51)
+    body = body_from_params(p)
+    centre = islands.symmetric_center(0.0, p["omega_guess"], body)
     isl = islands.Island("964:1", 0.0, centre["omega"], kind="regular",
                          orientation="aligned", omega_band=p["omega_band"])
     # Fig. 3: seeded random starts near the centre (trial i from its own seed
@@ -129,12 +136,13 @@ def _integrate(p, workers):
         starts.append(dict(theta0=float(rng.uniform(-p["theta_spread"], p["theta_spread"])),
                            omega0=float(isl.omega_c + rng.uniform(-p["omega_spread"],
                                                                   p["omega_spread"])),
-                           n_orbits=p["n_orbits"], island=isl))
-    starts.append(dict(theta0=0.0, omega0=isl.omega_c, n_orbits=p["n_orbits"], island=isl))
+                           n_orbits=p["n_orbits"], island=isl, body=body))
+    starts.append(dict(theta0=0.0, omega0=isl.omega_c, n_orbits=p["n_orbits"], island=isl,
+                       body=body))
     sections = ensemble.run_tasks(islands.section_task, starts, n_workers=workers,
                                   desc="Fig. 3 sections")
     sides = [dict(island=isl, axis=a, sign=s, step=p[st], tol=p[tol], max_distance=p[mx],
-                  n_orbits=p["n_orbits"]) for a, st, tol, mx in AXES for s in (+1, -1)]
+                  n_orbits=p["n_orbits"], body=body) for a, st, tol, mx in AXES for s in (+1, -1)]
     # one task per batch: the rays differ widely in cost
     bounds = ensemble.run_tasks(islands.measure_side, sides, n_workers=workers, batch_size=1,
                                 desc="bisections")
@@ -213,6 +221,7 @@ def compute(params):
     k1_p, k1_m, _, tol_k1 = _half(side, "kick1")
     orbits = int(data["orbits"])
     stats = {
+        "body": body_from_params(p).as_dict(),
         "center_omega_n": float(data["center_omega"]),
         "center_theta_rad": 0.0,
         "center_trace": float(data["center_trace"]),

@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from .. import HY51, classify, direct, islands
+from ..body import body_from_params, body_params
 from .._validate import with_defaults, check_int, check_n_orbits, check_start, check_tol
 from ..run import paths
 
@@ -29,6 +30,7 @@ COMMENSURATE_TOL_N = 1e-6
 
 DEFAULTS = dict(
     mode="paper",
+    **body_params(HY51),         # name, e, period_days, sigma, a_au: the paper's body
     theta0=1.5707963267948966,   # π/2, rad
     omega0=958.57923,            # units of n
     n_orbits=80,
@@ -45,8 +47,9 @@ def validate(params):
     ----------
     params : dict
         Any of the keys of ``DEFAULTS`` (missing ones take the paper's values):
-        ``mode`` ("paper" or "ci"), ``theta0`` (rad, finite), ``omega0`` (units of n, in
-        [-1e5, 1e5]), ``n_orbits`` (integer >= 1), ``rtol`` in [1e-16, 1e-3], ``atol`` in
+        ``mode`` ("paper" or "ci"), the body (``name``, ``e`` in [0, 1), ``period_days``
+        > 0, ``sigma`` in (0, 1), ``a_au`` > 0 or None: ``body.body_from_params``),
+        ``theta0`` (rad, finite), ``omega0`` (units of n, in [-1e5, 1e5]), ``n_orbits`` (integer >= 1), ``rtol`` in [1e-16, 1e-3], ``atol`` in
         [0, 1e-3], ``periodogram_orbits`` (integer in [16, 10^6]).
 
     Returns
@@ -60,6 +63,7 @@ def validate(params):
     """
     p = with_defaults(params, DEFAULTS)
     p["mode"] = paths.check_mode(p["mode"])
+    body_from_params(p)
     p["theta0"], p["omega0"] = check_start(p["theta0"], p["omega0"])
     p["n_orbits"] = check_n_orbits(p["n_orbits"], minimum=1)
     p["rtol"], p["atol"] = check_tol(p["rtol"], p["atol"])
@@ -153,10 +157,11 @@ def compute(params):
         (periodogram_orbits + 1,), rad), ``periodogram`` (``periodogram``'s dict).
     """
     p = validate(params)
+    body = body_from_params(p)
     t_start = time.perf_counter()
     cache = paths.cache_folder(p["mode"], SECTION)
     n = p["n_orbits"]
-    data = direct.apse_run(p["theta0"], p["omega0"], n, HY51, rtol=p["rtol"], atol=p["atol"],
+    data = direct.apse_run(p["theta0"], p["omega0"], n, body, rtol=p["rtol"], atol=p["atol"],
                            cache_dir=cache, name=SECTION)
     verdict = classify.classify(data["theta_ap"], data["omega_ap"], data["theta_peri"],
                                 data["omega_peri"])
@@ -167,6 +172,7 @@ def compute(params):
               if verdict.commensurability else (None, None))
     hi, lo = verdict.omega_levels if verdict.omega_levels else (float("nan"), float("nan"))
     res = {
+        "body": body.as_dict(),
         "omega_high_n": hi,
         "omega_low_n": lo,
         "omega_level_gap_n": hi - lo,
@@ -189,7 +195,7 @@ def compute(params):
     # trace: a period-doubled centre (trace < -2) has a period-2 orbit around it.
     res["mean_spin_commensurate"] = (bool(abs(res["mean_spin_offset_n"]) < COMMENSURATE_TOL_N)
                                      if q else False)
-    centre = islands.resonance_centre(verdict, HY51, rtol=p["rtol"], atol=p["atol"])
+    centre = islands.resonance_centre(verdict, body, rtol=p["rtol"], atol=p["atol"])
     res["centre_omega_n"] = centre["omega"] if centre else None
     res["centre_commensurability"] = centre["commensurability"] if centre else None
     res["centre_trace"] = centre["trace"] if centre else None
@@ -198,7 +204,7 @@ def compute(params):
     # so it is taken on its own run (the same start), unless the main run is long enough.
     n_long = max(n, p["periodogram_orbits"])
     long = data if n_long == n else direct.apse_run(
-        p["theta0"], p["omega0"], n_long, HY51, rtol=p["rtol"], atol=p["atol"],
+        p["theta0"], p["omega0"], n_long, body, rtol=p["rtol"], atol=p["atol"],
         cache_dir=cache, name=SECTION + "-long")
     th_long = np.mod(long["theta_ap"], math.pi)
     pg = periodogram(th_long - math.pi / 2)
@@ -216,7 +222,7 @@ def compute(params):
 
 
 #: Keys of ``compute``'s result that go into the saved JSON (the rest are for plots).
-SAVED = ("omega_high_n", "omega_low_n", "omega_level_gap_n", "omega_level_spread_n",
+SAVED = ("body", "omega_high_n", "omega_low_n", "omega_level_gap_n", "omega_level_spread_n",
          "theta_aphelion_mean", "theta_aphelion_spread", "theta_perihelion_mean", "mean_spin_n",
          "nearest_commensurability", "offset_from_commensurability_n",
          "offset_low_from_commensurability_n", "mean_spin_offset_n", "mean_spin_commensurate",

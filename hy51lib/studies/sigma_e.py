@@ -8,7 +8,8 @@ cached by a hash of every input, ``run.store.memo`` under
 * the map: orbits for GALI(2) to fall below the threshold (at most ``max_orbits``) at
   every point of an ``n_e`` x ``n_sigma`` grid, all starting at θ(0) = θ0, ω(0) = ω0 at
   aphelion;
-* fine scans through 2006 HY51, in σ at its e and in e at its σ, each with the crossing
+* fine scans through the body (2006 HY51 in the paper), in σ at its e and in e at its
+  σ, each with the crossing
   bisected (``gali.bisect_task``, built on ``hy51lib.bisect.bisect_boundary``) to
   ``bisect_tol`` / ``bisect_tol_e``, the same crossing again at a looser tolerance and
   with another orientation of the deviation vectors, and the chaotic end of the
@@ -30,6 +31,7 @@ import time
 import numpy as np
 
 from .. import HY51, gali, planar
+from ..body import body_from_params, body_params
 from .._validate import (with_defaults, check_choice, check_int, check_n_orbits, check_real, check_seed,
                          check_start, check_tol)
 from ..run import ensemble, paths, store
@@ -46,6 +48,7 @@ GALI_METHODS = gali.GALI_METHODS
 #: The paper's parameters (those of the notebook's ``parameters`` cell).
 DEFAULTS = dict(
     mode="paper",
+    **body_params(HY51),         # name, e, period_days, sigma, a_au: the paper's body
     n_sigma=60,                  # grid columns (σ)
     n_e=60,                      # grid rows (e)
     sigma_range=[0.05, 0.40],
@@ -59,9 +62,9 @@ DEFAULTS = dict(
     atol=1e-12,
     check_rtol=1e-10,            # a second tolerance for the sensitivity of σ_crit
     check_seed=1,                # a second orientation for the same check
-    n_scan=71,                   # σ (and e) points of the fine scans through HY51
-    bisect_tol=1e-4,             # σ bracket of the refined σ_crit at HY51's e
-    bisect_tol_e=1e-5,           # e bracket of the refined e_crit at HY51's σ
+    n_scan=71,                   # σ (and e) points of the fine scans through the body
+    bisect_tol=1e-4,             # σ bracket of the refined σ_crit at the body's e
+    bisect_tol_e=1e-5,           # e bracket of the refined e_crit at the body's σ
     boundary_steps=3,            # bisection halvings of the grid boundary in every row
     width_level=20,              # "below ~20 orbits": the chaotic end of the transition
     n_workers=0,                 # threads (0: all cores)
@@ -99,7 +102,9 @@ def validate(params):
     Parameters
     ----------
     params : dict
-        Any subset of ``DEFAULTS`` (missing entries take the paper's values).
+        Any subset of ``DEFAULTS`` (missing entries take the paper's values); the body
+        as ``body.body_from_params`` reads it (``name``, ``e``, ``period_days``,
+        ``sigma``, ``a_au``): the fine scans and the ``hy51_*`` statistics are through it.
 
     Returns
     -------
@@ -114,6 +119,7 @@ def validate(params):
     """
     p = with_defaults(params, DEFAULTS)
     out = {"mode": paths.check_mode(p["mode"])}
+    out.update(body_params(body_from_params(p)))
     out["n_sigma"] = check_int("n_sigma", p["n_sigma"], 2, 10_000)
     out["n_e"] = check_int("n_e", p["n_e"], 2, 10_000)
     out["sigma_range"] = _check_range("sigma_range", p["sigma_range"], 0.0, 1.0)
@@ -181,10 +187,11 @@ class _Setup:
     def __init__(self, p):
         self.p = p
         self.workers = p["n_workers"] or ensemble.default_workers()
+        self.body = body_from_params(p)
         self.phi = gali.orientation_from_seed(p["seed"])
         self.sig = np.linspace(p["sigma_range"][0], p["sigma_range"][1], p["n_sigma"])
         self.ecc = np.linspace(p["e_range"][0], p["e_range"][1], p["n_e"])
-        self.base = dict(period=HY51.period, theta0=p["theta0"], omega0=p["omega0"],
+        self.base = dict(period=self.body.period, theta0=p["theta0"], omega0=p["omega0"],
                          max_orbits=p["max_orbits"], threshold=p["threshold"], phi=self.phi,
                          rtol=p["rtol"], atol=p["atol"], **gali_options(p))
         # the version of the tangent integrator in use (DOP853 or Taylor)
@@ -223,11 +230,11 @@ def _grid(s):
     return store.memo(s.cache, f"{SECTION}-map", s.key, run)
 
 
-# ------------------------------------------------------------------------- scans through HY51
+# ------------------------------------------------------------------------- scans through the body
 
 def _scan_key(s):
     p = s.p
-    return dict(s.key, what="hy51-scans", e_hy=HY51.e, sigma_hy=HY51.sigma, n_scan=p["n_scan"],
+    return dict(s.key, what="hy51-scans", e_hy=s.body.e, sigma_hy=s.body.sigma, n_scan=p["n_scan"],
                 bisect_tol=p["bisect_tol"], bisect_tol_e=p["bisect_tol_e"],
                 width_level=p["width_level"], check_rtol=p["check_rtol"],
                 check_seed=p["check_seed"])
@@ -296,16 +303,16 @@ def _scans(s):
     def run():
         t0 = time.perf_counter()
         out = {}
-        for name, x in scan_and_bisect(s, "sigma", HY51.e,
+        for name, x in scan_and_bisect(s, "sigma", s.body.e,
                                        np.linspace(p["sigma_range"][0], p["sigma_range"][1],
                                                    p["n_scan"]), p["bisect_tol"]).items():
             out["s_" + name] = x
-        for name, x in scan_and_bisect(s, "e", HY51.sigma,
+        for name, x in scan_and_bisect(s, "e", s.body.sigma,
                                        np.linspace(p["e_range"][0], p["e_range"][1],
                                                    p["n_scan"]), p["bisect_tol_e"]).items():
             out["e_" + name] = x
         out["c_hy51"] = np.array(gali.gali2_count(
-            p["theta0"], p["omega0"], HY51, p["max_orbits"], p["threshold"], phi=s.phi,
+            p["theta0"], p["omega0"], s.body, p["max_orbits"], p["threshold"], phi=s.phi,
             rtol=p["rtol"], atol=p["atol"], **gali_options(p))[0])
         out["seconds"] = np.array(time.perf_counter() - t0)
         return out
@@ -355,7 +362,8 @@ def _boundary(s, count):
 # ------------------------------------------------------------------------- cost
 
 def _bench(s, timer):
-    """ms per orbit at HY51, 964 n: the tangent system against the plain kernels.
+    """ms per orbit at the body and the start (964 n for 2006 HY51): the tangent system
+    against the plain kernels.
 
     The tangent system takes exactly the steps of the plain DOP853 kernel (its step
     control sees only the reference trajectory), so that ratio is the cost of six
@@ -363,7 +371,7 @@ def _bench(s, timer):
     ``gali_method``; ``ms_per_orbit_tangent`` is the one in use.
     """
     p, n = s.p, s.p["bench_orbits"]
-    p_hy = gali.kernel_params(HY51)
+    p_hy = gali.kernel_params(s.body)
     stops = 2 * math.pi * np.arange(n) + math.pi
     buf = np.empty((n, 2))
     tol_plain = planar.DEFAULT_RTOL
@@ -408,13 +416,14 @@ HISTORY_CASES = ("hy51", "hy51_off_centre", "above_crit", "chaotic")
 
 def _histories(s, sigma_crit):
     p = s.p
-    key = dict(s.key, what="histories", sigma_crit=sigma_crit)
+    key = dict(s.key, what="histories", sigma_crit=sigma_crit, body=s.body)
 
     def run():
-        sc = sigma_crit if math.isfinite(sigma_crit) else HY51.sigma
-        cases = {"hy51": (HY51, p["theta0"]), "hy51_off_centre": (HY51, p["theta0"] + 0.1),
-                 "above_crit": (HY51.replace(sigma=min(0.99, sc + 0.01)), p["theta0"]),
-                 "chaotic": (HY51.replace(sigma=min(0.99, sc + 0.1)), p["theta0"])}
+        b = s.body
+        sc = sigma_crit if math.isfinite(sigma_crit) else b.sigma
+        cases = {"hy51": (b, p["theta0"]), "hy51_off_centre": (b, p["theta0"] + 0.1),
+                 "above_crit": (b.replace(sigma=min(0.99, sc + 0.01)), p["theta0"]),
+                 "chaotic": (b.replace(sigma=min(0.99, sc + 0.1)), p["theta0"])}
         out = {}
         for name, (body, th0) in cases.items():
             r = gali.gali2(th0, p["omega0"], body, max_orbits=p["max_orbits"], threshold=0.0,
@@ -485,6 +494,7 @@ def compute(params, *, timer=None):
     all_crit = all_crit[np.isfinite(all_crit)]      # NaN where a scan has no crossing
     mo = p["max_orbits"]
     stats = {
+        "body": s.body.as_dict(),
         "grid_shape": [int(p["n_e"]), int(p["n_sigma"])],
         "grid_axes": ["e", "sigma"],
         "sigma_range": [float(s.sig[0]), float(s.sig[-1])],
@@ -498,7 +508,7 @@ def compute(params, *, timer=None):
         "sigma_crit_spread": float(np.ptp(all_crit)) if all_crit.size else math.nan,
         "hy51_count": int(scan["c_hy51"]),
         "hy51_stable": bool(int(scan["c_hy51"]) >= mo),
-        "hy51_margin_sigma": sigma_crit - HY51.sigma,
+        "hy51_margin_sigma": sigma_crit - s.body.sigma,
         "width_level_orbits": int(p["width_level"]),
         "sigma_below_width_level": sigma_low,
         "transition_width_sigma": sigma_low - sigma_crit,
@@ -507,7 +517,7 @@ def compute(params, *, timer=None):
         "e_crit_bracket": scan["e_crit"],
         "e_crit_at_check_rtol": _finite_or_nan(e_checks[0]),
         "e_crit_at_check_seed": _finite_or_nan(e_checks[1]),
-        "hy51_margin_e": e_crit - HY51.e,
+        "hy51_margin_e": e_crit - s.body.e,
         "e_below_width_level": e_low,
         "transition_width_e": e_low - e_crit,
         "stable_windows_above_e_crit": window_count(scan["e_count"], mo),
@@ -538,7 +548,7 @@ def compute(params, *, timer=None):
     stats["hy51_loglog_slope"] = _loglog_slope(hist["hy51"])
     stats["hy51_gali_min"] = float(np.min(hist["hy51"]))
     parameters = dict(
-        {k: p[k] for k in ("n_sigma", "n_e", "sigma_range", "e_range", "theta0", "omega0",
+        {k: p[k] for k in ("name", "e", "period_days", "sigma", "a_au", "n_sigma", "n_e", "sigma_range", "e_range", "theta0", "omega0",
                            "max_orbits", "threshold", "seed")},
         phi=s.phi,
         **{k: p[k] for k in ("rtol", "atol", "check_rtol", "check_seed", "n_scan",

@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from .. import HY51, classify, direct, planar
+from ..body import body_from_params, body_params
 from .._validate import with_defaults, check_n_orbits, check_start, check_tol
 from ..core.dop853 import INTEGRATOR_VERSION
 from ..run import paths, store
@@ -24,6 +25,7 @@ SECTION = "switching"
 #: The paper's parameters (the notebook's ``parameters`` cell).
 DEFAULTS = dict(
     mode="paper",
+    **body_params(HY51),         # name, e, period_days, sigma, a_au: the paper's body
     theta0=0.7853981633974483,   # π/4, rad
     omega0=1042.25,              # units of n
     n_orbits=80,
@@ -39,8 +41,9 @@ def validate(params):
     ----------
     params : dict
         Any of the keys of ``DEFAULTS`` (missing ones take the paper's values):
-        ``mode`` ("paper" or "ci"), ``theta0`` (rad, finite), ``omega0`` (units of n, in
-        [-1e5, 1e5]), ``n_orbits`` (integer >= 1), ``rtol`` in [1e-16, 1e-3], ``atol`` in
+        ``mode`` ("paper" or "ci"), the body (``name``, ``e`` in [0, 1), ``period_days``
+        > 0, ``sigma`` in (0, 1), ``a_au`` > 0 or None: ``body.body_from_params``),
+        ``theta0`` (rad, finite), ``omega0`` (units of n, in [-1e5, 1e5]), ``n_orbits`` (integer >= 1), ``rtol`` in [1e-16, 1e-3], ``atol`` in
         [0, 1e-3].
 
     Returns
@@ -54,6 +57,7 @@ def validate(params):
     """
     p = with_defaults(params, DEFAULTS)
     p["mode"] = paths.check_mode(p["mode"])
+    body_from_params(p)
     p["theta0"], p["omega0"] = check_start(p["theta0"], p["omega0"])
     p["n_orbits"] = check_n_orbits(p["n_orbits"], minimum=1)
     p["rtol"], p["atol"] = check_tol(p["rtol"], p["atol"])
@@ -91,23 +95,25 @@ def compute(params):
         from perihelion), ``burst_omega`` (units of n), shape (m,).
     """
     p = validate(params)
+    body = body_from_params(p)
     t_start = time.perf_counter()
     cache = paths.cache_folder(p["mode"], SECTION)
-    data = direct.apse_run(p["theta0"], p["omega0"], p["n_orbits"], HY51, rtol=p["rtol"],
+    data = direct.apse_run(p["theta0"], p["omega0"], p["n_orbits"], body, rtol=p["rtol"],
                            atol=p["atol"], cache_dir=cache, name=SECTION)
     verdict = classify.classify(data["theta_ap"], data["omega_ap"], data["theta_peri"],
                                 data["omega_peri"])
     om = data["omega_ap"]
 
     def burst():
-        t = _burst_times(HY51)
-        th, w = planar.orbit_dense(p["theta0"], p["omega0"], t, HY51, rtol=p["rtol"], atol=p["atol"])
+        t = _burst_times(body)
+        th, w = planar.orbit_dense(p["theta0"], p["omega0"], t, body, rtol=p["rtol"], atol=p["atol"])
         return dict(t=t, theta=th, omega=w)
 
     burst_key = dict(theta0=p["theta0"], omega0=p["omega0"], rtol=p["rtol"], atol=p["atol"],
-                     body=HY51, integrator=INTEGRATOR_VERSION)
+                     body=body, integrator=INTEGRATOR_VERSION)
     b = store.memo(cache, SECTION + "-burst", burst_key, burst)
     res = {
+        "body": body.as_dict(),
         "omega_mean_n": float(np.mean(om)),
         "omega_spread_n": float(np.ptp(om)),
         "omega_std_n": float(np.std(om)),
@@ -133,6 +139,7 @@ def compute(params):
 
 
 #: Keys of ``compute``'s result that go into the saved JSON (the rest are for plots).
-SAVED = ("omega_mean_n", "omega_spread_n", "omega_std_n", "theta_aphelion", "theta_perihelion",
+SAVED = ("body", "omega_mean_n", "omega_spread_n", "omega_std_n", "theta_aphelion",
+         "theta_perihelion",
          "commensurability", "order", "mean_spin_n", "kind", "theta_concentration", "n_orbits",
          "ms_per_orbit", "burst_omega_range_n", "wall_seconds")

@@ -31,7 +31,7 @@ TIMING = ("seconds", "ms_per")
     (dict(zooms=[[968.0, 962.0]]), r"zooms\[0\]"),
     (dict(zooms=[[962.0]]), r"zooms\[0\]"),
     (dict(n_workers=-1), "n_workers"),
-    (dict(sigma=0.2), "sigma"),
+    (dict(sigma=1.5), "sigma"), (dict(sigmaa=0.2), "sigmaa"),
 ])
 def test_validate_rejects_bad_input(bad, name, tmp_path, monkeypatch):
     monkeypatch.setenv("HY51_ROOT", str(tmp_path))

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from hy51lib import HY51, fastmap
+from hy51lib.body import body_from_params
 from hy51lib.maps.ode import OdeMap
 from hy51lib.studies import ground_truth as study
 
@@ -25,7 +26,8 @@ def test_validate_rejects_bad_input(bad, name, tmp_path, monkeypatch):
 
 def test_the_default_body_is_the_papers():
     p = study.validate({})
-    assert p["body"] == HY51 and p["body"].key() == HY51.key()
+    assert body_from_params(p) == HY51 and body_from_params(p).key() == HY51.key()
+    assert p == study.DEFAULTS
 
 
 def test_summary_of_known_walks():

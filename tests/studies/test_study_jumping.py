@@ -12,7 +12,7 @@ from hy51lib.studies import jumping as study
     (dict(mode="fast"), "mode"), (dict(rtol=1.5), "rtol"),
     (dict(periodogram_orbits=4), "periodogram_orbits"),
     (dict(periodogram_orbits=400.5), "periodogram_orbits"),
-    (dict(omega0="958"), "omega0"), (dict(sigma=0.2), "sigma"),
+    (dict(omega0="958"), "omega0"), (dict(sigma=1.5), "sigma"), (dict(sigmaa=0.2), "sigmaa"),
 ])
 def test_validate_rejects(bad, name):
     with pytest.raises(ValueError, match=name):

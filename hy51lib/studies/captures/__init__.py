@@ -39,7 +39,6 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ... import HY51
 from ...core.dop853 import INTEGRATOR_VERSION
 from ...maps import bspline
 from ...run import ensemble, paths
@@ -61,7 +60,7 @@ _FIDELITY = ("rms_n", "max_n", "rms_high_n", "max_high_n", "rms_dw_n", "relative
              "dphi_rms_rad", "dphi_max_rad", "dphi_rms_high_rad")
 #: Parameters the results file records (``parameters``).
 _RECORDED = (
-    "n_trials", "max_orbits", "sigma", "master_seed", "continue_orbits", "convergence_trials",
+    "name", "e", "period_days", "sigma", "a_au", "n_trials", "max_orbits", "master_seed", "continue_orbits", "convergence_trials",
     "convergence_max_orbits", "classify_theta_concentration", "omega0_range", "band_n",
     "rate_rad_per_day", "quiet_orbits", "keep", "confirm_orbits", "low_end_max_n",
     "fidelity_points", "map_kinds", "symplectic_trials", "symplectic_max_orbits",
@@ -80,7 +79,7 @@ def compute(params, *, table=None, maps=None) -> dict:
         Parameters (``validate`` is applied).
     table : hy51lib.maps.bspline.Table, optional
         The map to walk instead of the mode's table (a small grid for tests, another
-        grid); its body must be 2006 HY51 with the given ``sigma``.
+        grid); its body must be the parameters' body (``Params.body``).
     maps : dict, optional
         ``{kind: map}`` for the other kinds of ``map_kinds`` instead of the mode's
         (tests); a kind not in it is built (the area-preserving map fitted to ``table``).
@@ -102,7 +101,7 @@ def compute(params, *, table=None, maps=None) -> dict:
     """
     p = validate(params)
     t_start = time.perf_counter()
-    body = HY51.replace(sigma=p.sigma)
+    body = p.body()
     run = Run(paths.cache_folder(p.mode, "captures"), p.n_workers or ensemble.default_workers())
     if table is None:
         table, table_seconds = load_table(body, p.mode, run)
@@ -111,7 +110,8 @@ def compute(params, *, table=None, maps=None) -> dict:
             raise ValueError(f"table must be a hy51lib.maps.bspline.Table, "
                              f"got {type(table).__name__}")
         if table.body.key() != body.key():
-            raise ValueError(f"table belongs to {table.body}, not to sigma={p.sigma}")
+            raise ValueError(f"table belongs to {table.body}, not to the parameters' body "
+                             f"{body}")
         table_seconds = 0.0
     info = dict(table.info)
     fid = fidelity(table, p, run)
@@ -187,6 +187,7 @@ def _compute_seconds(s):
 #: The results file, in its order: (name, value of the stages ``s`` of ``compute``); the
 #: name ``"*"`` merges a dict of results (a whole statistics block, or none of it).
 RESULTS = (
+    ("body", lambda s: s.p.body().as_dict()),
     ("n_trials", lambda s: s.p.n_trials),
     ("max_orbits", lambda s: float(s.p.max_orbits)),
     ("sigma", lambda s: s.p.sigma),

@@ -46,7 +46,7 @@ import time
 
 import numpy as np
 
-from ... import HY51, fastmap, frequency, gali, planar
+from ... import fastmap, frequency, gali, planar
 from ..._validate import check_int, check_real
 from ...core.dop853 import INTEGRATOR_VERSION
 from ...run import ensemble, paths, store
@@ -99,7 +99,7 @@ def decay_law(series, threshold=1e-10, first=10):
             "rms_exp": out["exp"][1], "rms_pow": out["pow"][1]}
 
 
-def reverse(theta, omega, n_orbits, body=HY51):
+def reverse(theta, omega, n_orbits, body):
     """The aphelion states of the orbit through (θ, ω) *backward* in time, n orbits.
 
     By the symmetry (t, θ, ω) → (−t, −θ, ω), the state k orbits back is the state k

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from ... import fastmap
 from ..._validate import check_int, check_names, check_real, check_seed, with_defaults
+from ...body import body_from_params
 from ...maps.grid import GRIDS as TABLE_GRIDS
 from ...run import paths
 
@@ -48,7 +49,11 @@ class Params:
     mode: str = "paper"
     n_trials: int = 512                   # random-walk trials
     max_orbits: int = 250_000_000         # orbits per trial at most
-    sigma: float = 0.2                    # triaxiality (B - A)/C
+    name: str = "2006 HY51"               # the body: its name ...
+    e: float = 0.9684                     # ... orbital eccentricity
+    period_days: float = 1523.0925        # ... orbital period (days): 4.17 yr
+    sigma: float = 0.2                    # ... triaxiality (B - A)/C
+    a_au: float = 2.59                    # ... semi-major axis (au; no result depends on it)
     master_seed: int = 2006               # per-trial seeds: ensemble.trial_rng(master_seed, i)
     omega0_range: tuple = (0.0, 970.0)    # initial aphelion spin, uniform (units of n)
     band_n: float = 2.0                   # capture detector: half-width of the band (n)
@@ -100,7 +105,12 @@ class Params:
         for name, lo in _LEAST.items():
             put(name, check_int(name, getattr(self, name), lo))
         put("master_seed", check_seed(self.master_seed, "master_seed"))
-        put("sigma", check_real("sigma", self.sigma, 0.0, 1.0, lo_open=True))
+        b = body_from_params({k: getattr(self, k) for k in ("name", "e", "period_days",
+                                                             "sigma", "a_au")})
+        put("e", b.e)
+        put("period_days", b.period)
+        put("sigma", b.sigma)
+        put("a_au", b.a)
         put("band_n", check_real("band_n", self.band_n, 0.0, lo_open=True))
         for name in ("rate_rad_per_day", "confirm_margin_n", "low_end_max_n"):
             put(name, check_real(name, getattr(self, name), 0.0))
@@ -120,6 +130,10 @@ class Params:
                                                  self.stickiness_fit_range, 1.0))
         put("refinement_grids", tuple(check_names("refinement_grids", self.refinement_grids,
                                                   GRIDS)))
+
+    def body(self):
+        """The body of these parameters (``body.Body``)."""
+        return body_from_params(dataclasses.asdict(self))
 
     def detector(self) -> fastmap.CaptureDetector:
         """The capture detector of these parameters (band, rate, quiet orbits)."""

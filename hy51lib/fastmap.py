@@ -83,7 +83,51 @@ __all__ = ["CaptureDetector", "WalkResult", "QuietRuns", "KINDS", "check_map", "
            "iterate", "walk", "walk_many", "quiet_runs", "log_bin",
            "random_initial", "initial_states", "run_ensemble", "trial_group",
            "run_quiet_ensemble", "quiet_task", "REASONS",
-           "KERNEL_VERSION", "REASON_CAPTURED", "REASON_MAX_ORBITS", "REASON_LEFT_TABLE"]
+           "KERNEL_VERSION", "REASON_CAPTURED", "REASON_MAX_ORBITS", "REASON_LEFT_TABLE",
+           "EdgeWarning", "warn_edges"]
+
+
+class EdgeWarning(UserWarning):
+    """Walks left the map's spin range, or were captured at the state they started from:
+    the map's range or the starts do not fit the body's chaotic sea."""
+
+
+def warn_edges(table, reasons, capture_orbits, what="walks"):
+    """Warn (``EdgeWarning``) when walks left the map or were captured at orbit 0.
+
+    A walk that leaves the map's spin range ends ``left_table``, and one captured at
+    orbit 0 started on an island or above the chaotic sea: both say that the map's
+    range or the starts were not made for this body.
+
+    Parameters
+    ----------
+    table : fast map
+        The map walked (its ``omega_min``, ``omega_max``, units of n, name the range).
+    reasons : sequence of str
+        Each walk's end (``WalkResult.reason``).
+    capture_orbits : sequence of int or None
+        Each walk's capture onset (``WalkResult.capture_orbit``).
+    what : str
+        What the walks are, for the message.
+
+    Returns
+    -------
+    dict
+        ``n``, ``left_table`` and ``captured_at_start`` (counts of walks).
+    """
+    n = len(reasons)
+    left = sum(r == "left_table" for r in reasons)
+    at_start = sum(c == 0 for c in capture_orbits)
+    if left:
+        warnings.warn(f"{left} of {n} {what} left the map's spin range "
+                      f"[{table.omega_min:g}, {table.omega_max:g}] n (reason 'left_table'): "
+                      f"the range does not hold this body's chaotic sea", EdgeWarning,
+                      stacklevel=3)
+    if at_start:
+        warnings.warn(f"{at_start} of {n} {what} were captured at orbit 0 (fraction "
+                      f"{at_start / n:.3g}): they started on an island or outside the chaotic "
+                      f"sea, not in it", EdgeWarning, stacklevel=3)
+    return {"n": n, "left_table": left, "captured_at_start": at_start}
 
 
 @dataclass(frozen=True)
@@ -239,7 +283,7 @@ class WalkResult:
 
 
 def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), keep=2000,
-              lanes=8):
+              lanes=8, warn=True):
     """``walk`` for many initial states at once, ``lanes`` walks interleaved per core.
 
     Parameters
@@ -255,6 +299,8 @@ def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), kee
     lanes : int
         Walks advanced together (8 hides the latency of one walk and of its table
         reads; the results do not depend on it).
+    warn : bool
+        Warn (``warn_edges``) when walks left the map or were captured at orbit 0.
 
     Returns
     -------
@@ -303,6 +349,8 @@ def walk_many(table, theta0, omega0, max_orbits, detector=CaptureDetector(), kee
                               capture_orbit=onset if reason == REASON_CAPTURED else None,
                               omega_min=float(out_f[q, 0]), omega_max=float(out_f[q, 1]),
                               last_theta=lt, last_omega=ring_w[:m + 1].copy()))
+    if warn:
+        warn_edges(table, [r.reason for r in res], [r.capture_orbit for r in res])
     return res
 
 
@@ -537,7 +585,8 @@ def trial_group(task):
     table, seed, trials, max_orbits, detector, keep, omega_range, lanes = task
     th0, om0 = initial_states(seed, trials, omega_range)
     out = []
-    for i, r in zip(trials, walk_many(table, th0, om0, max_orbits, detector, keep, lanes)):
+    for i, r in zip(trials, walk_many(table, th0, om0, max_orbits, detector, keep, lanes,
+                                      warn=False)):
         d = asdict(r)
         d["trial"] = int(i)
         out.append(d)
@@ -616,7 +665,10 @@ def run_ensemble(table, n_trials, max_orbits, master_seed=0, *, detector=Capture
                     job_key=job if checkpoint_dir is not None else None,
                     batch_size=1, desc=f"{n_trials} {table.kind} walks", progress=progress,
                     timing=timing)
-    return [d for grp in res for d in grp]
+    out = [d for grp in res for d in grp]
+    warn_edges(table, [d["reason"] for d in out], [d["capture_orbit"] for d in out],
+               f"{table.kind} walks")
+    return out
 
 
 def quiet_task(task):

@@ -397,3 +397,26 @@ def test_log_bin_edges():
         [0, 3, 9, 10, 10, 19, 20]
     assert fastmap.log_bin(10 ** 12, 10, 91) == 90
     assert fastmap.log_bin(1000.0, 10, 91) == 30           # a float length (censored runs)
+
+
+
+def test_walks_that_leave_the_map_or_start_captured_are_warned():
+    # Free rotation: every walk is captured where it starts; a steady kick of +1 n per
+    # orbit: every walk leaves the map at its top.  Both are warned, with the count.
+    import warnings
+    spec = GridSpec((Band(0.0, 20.0, 1.0, 8),))
+    free = synthetic(spec, lambda W, P: (0 * W, 0 * W))
+    with pytest.warns(fastmap.EdgeWarning, match="2 of 2 walks were captured at orbit 0"):
+        res = fastmap.walk_many(free, [0.1, 0.2], [5.0, 6.0], 1000,
+                                CaptureDetector(quiet_orbits=50), keep=10)
+    assert [r.capture_orbit for r in res] == [0, 0]
+    kick = synthetic(spec, lambda W, P: (0 * W + 1.0, 0 * W))
+    with pytest.warns(fastmap.EdgeWarning, match=r"3 of 3 walks left the map's spin range "
+                                                 r"\[0, 20\] n"):
+        res = fastmap.walk_many(kick, [0.1, 0.2, 0.3], [5.0, 6.0, 7.0], 1000, keep=10)
+    assert {r.reason for r in res} == {"left_table"}
+    assert fastmap.warn_edges(free, ["max_orbits", "captured"], [None, 7]) == \
+        {"n": 2, "left_table": 0, "captured_at_start": 0}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")               # nothing to say: no warning
+        fastmap.walk_many(kick, [0.1], [5.0], 3, keep=4)

@@ -32,6 +32,8 @@ comma := ,
 help:
 	@echo "make figures        every notebook at paper fidelity (rewrites figures/, results/paper/, REPRODUCTION.md)"
 	@echo "                    SCHEDULER=tcp://host:8786: their parallel work on a Dask cluster"
+	@echo "                    BODY=phaethon: the sections that apply to a body of reference/bodies.yaml"
+	@echo "                    (results/BODY/paper/, figures/BODY/; figures-quick BODY=...: CI mode)"
 	@echo "make figures-quick  every notebook on CI parameters (results/ci)"
 	@echo "make test           unit tests and every notebook in CI mode"
 	@echo "make test-fast      unit tests only (no notebooks, no slow tests)"
@@ -78,11 +80,14 @@ FIG_DEPS  := $(FIG_STAMP)
 SCHED_ARG :=
 endif
 
+# `make figures BODY=<key>`: another body of reference/bodies.yaml
+BODY_ARG := $(if $(BODY),--body $(BODY),)
+
 figures: $(FIG_DEPS)
-	$(BIN)/python -m hy51lib.publish.pipeline run --mode paper $(SCHED_ARG)
+	$(BIN)/python -m hy51lib.publish.pipeline run --mode paper $(SCHED_ARG) $(BODY_ARG)
 
 figures-quick: $(FIG_STAMP)
-	$(BIN)/python -m hy51lib.publish.pipeline run --mode ci
+	$(BIN)/python -m hy51lib.publish.pipeline run --mode ci $(BODY_ARG)
 
 report: $(FIG_STAMP)
 	$(BIN)/python -m hy51lib.publish.pipeline report

@@ -15,7 +15,7 @@ import numpy as np
 from ._validate import check_finite, check_real
 
 __all__ = ["Body", "HY51", "HY51_3D", "moments_from_ratios", "check_body", "body_params",
-           "body_from_params", "BODY_PARAMS", "BODY_PARAMS_3D", "read_bodies"]
+           "body_from_params", "BODY_PARAMS", "BODY_PARAMS_3D", "read_bodies", "PAPER_BODIES"]
 
 DAYS_PER_YEAR = 365.25
 
@@ -198,6 +198,10 @@ HY51_3D = Body(e=0.9684, period=4.17 * DAYS_PER_YEAR,
                name="2006 HY51 (3D)")
 
 
+#: The paper's bodies: its results are compared with the paper only for these (by
+#: ``Body.key``), and they are the entries of ``reference/bodies.yaml`` marked ``paper``.
+PAPER_BODIES = (HY51, HY51_3D)
+
 #: The names under which a section's parameters (its notebook's ``parameters`` cell) give
 #: the body: planar sections by ``sigma``, the 3D section by the principal ``moments``.
 BODY_PARAMS = ("name", "e", "period_days", "sigma", "a_au")
@@ -304,6 +308,9 @@ def read_bodies(text):
             body = body_from_params(entry, moments=three_d)
         except ValueError as exc:
             raise ValueError(f"bodies[{key!r}]: {exc}") from None
+        if entry["paper"] != any(body.key() == b.key() for b in PAPER_BODIES):
+            raise ValueError(f"bodies[{key!r}]: paper must be true exactly for the paper's "
+                             f"bodies (body.PAPER_BODIES), got {entry['paper']!r}")
         out[str(key)] = {"body": body, "params": body_params(body, moments=three_d),
                          "paper": entry["paper"], "source": " ".join(entry["source"].split())}
     return out

@@ -204,7 +204,7 @@ fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=
            fontsize=9, title="kind of the island (bars, centres) or of the member (sections)",
            title_fontsize=9)
 fig.tight_layout()
-outputs.savefig(fig, study.SECTION, "islands", mode)
+outputs.savefig(fig, study.SECTION, "islands", mode, body=params)
 plt.show()
 
 # %% [markdown]

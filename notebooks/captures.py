@@ -183,7 +183,7 @@ for w0, d in imp["profiles"].items():
 axes[1].set(xlabel=r"$\varphi$ (rad)", ylabel=r"$d\omega$ / max $|d\omega|$ (dimensionless)")
 axes[1].legend(fontsize=7)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "impulse", mode)
+outputs.savefig(fig, SECTION, "impulse", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -202,7 +202,7 @@ ax.set(xlabel=r"$\omega_{\rm ap}$ (n)", ylabel=r"|table − direct| of $d\omega$
              f"{fs['rms_high_n']:.2g} n above 800 n")
 ax.legend(fontsize=7)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "fidelity", mode)
+outputs.savefig(fig, SECTION, "fidelity", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -274,7 +274,7 @@ for q, ls in ((25, ":"), (50, "-.")):
 ax.set(xlabel="orbit number (capture onset)", ylabel="fraction not captured", ylim=(0, 1.02))
 ax.legend(fontsize=8)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "survival", mode)
+outputs.savefig(fig, SECTION, "survival", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -299,7 +299,7 @@ for (kind, ex), (a0, a1) in zip(EX.items(), axes.T):
         ax.ticklabel_format(useOffset=False)
         ax.legend(fontsize=7, loc=loc, markerscale=6)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "fig1", mode)
+outputs.savefig(fig, SECTION, "fig1", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -322,7 +322,7 @@ for ax, (kind, d) in zip(axes[0], RS.items()):
     ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.ticklabel_format(useOffset=False)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "fig2", mode)
+outputs.savefig(fig, SECTION, "fig2", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -385,7 +385,7 @@ for ax, k in zip(axes[0], K):
            ylabel=r"$\omega_{\rm ap} - \langle\omega_{\rm ap}\rangle_{\rm map}$ (n)")
     ax.legend(fontsize=6) if d["example_trial"].size else ax.text(0.5, 0.5, "no captures", transform=ax.transAxes)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "arbiter", mode)
+outputs.savefig(fig, SECTION, "arbiter", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -412,7 +412,7 @@ if S is not None:
     ax.set(xlabel="length t of a quiet run (orbits)", ylabel=r"P($\tau \geq t$) (fraction of runs)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    outputs.savefig(fig, SECTION, "stickiness", mode)
+    outputs.savefig(fig, SECTION, "stickiness", mode, body=params)
     plt.show()
 
 # %% [markdown]
@@ -450,7 +450,7 @@ handles = [matplotlib.lines.Line2D([], [], marker=m, ls="", color="0.3", label=s
 handles += [matplotlib.lines.Line2D([], [], color=c, label=f"{k} map") for k, c in (("B-spline", "tab:blue"), ("area-preserving", "tab:red"))]
 axes[0].legend(handles=handles, fontsize=7)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "refinement", mode)
+outputs.savefig(fig, SECTION, "refinement", mode, body=params)
 plt.show()
 
 # %% [markdown]

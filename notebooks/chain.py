@@ -162,7 +162,7 @@ ax.set_xlabel(r"$\theta_{\rm ap}$ mod $\pi$ (rad)")
 ax.set_ylabel(r"$\omega_{\rm ap}$ ($n$)")
 ax.set_title(f"three adjacent sidewise half-integer resonances ({res['n_orbits']} orbits each)",
              fontsize=10)
-outputs.savefig(fig, study.SECTION, "fig4", mode)
+outputs.savefig(fig, study.SECTION, "fig4", mode, body=params)
 plt.show()
 
 # %% [markdown]

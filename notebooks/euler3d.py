@@ -148,7 +148,7 @@ axs[1].set(xlabel="orbit number", ylabel=r"pitch $y_2$ at aphelion (rad)")
 fig.suptitle(rf"2006 HY51, 964:1 in 3D: $\Omega_3 - {w3_ref:g}\,n$ from {w3.min():+.4f} to {w3.max():+.4f} n, "
              rf"pitch $y_2$ from {ang[:, 1].min():+.4f} to {ang[:, 1].max():+.4f} rad", fontsize=10)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "fig8", mode)
+outputs.savefig(fig, SECTION, "fig8", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -168,7 +168,7 @@ for a, y in zip(axs.flat, ["tilt angle (rad)", "obliquity of C (rad)", r"$y_3$ m
 for a in (axs[0, 0], axs[1, 1]):
     a.legend(fontsize=8)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "angles", mode)
+outputs.savefig(fig, SECTION, "angles", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -243,7 +243,7 @@ axs[1].set_title(r"(b) $\Omega_3$ of the paper family (about its threshold, if a
 axs[1].ticklabel_format(axis="y", useOffset=False)
 axs[1].legend(fontsize=8)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "escape", mode)
+outputs.savefig(fig, SECTION, "escape", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -268,7 +268,7 @@ if not res["envelopes"]:
     ax.text(0.5, 0.5, "no start of the search spun out", transform=ax.transAxes, ha="center")
 ax.set(xlabel="orbit number", ylabel=f"max |$y_3$ mod π| per {study.WIN} orbits (rad)")
 ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-outputs.savefig(fig, SECTION, "growth", mode)
+outputs.savefig(fig, SECTION, "growth", mode, body=params)
 plt.show()
 
 # %%

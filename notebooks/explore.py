@@ -72,7 +72,7 @@ def draw(ax, res, params):
 res = explore.compute(params)
 fig, ax = plt.subplots(figsize=(6, 4))
 draw(ax, res, params)
-outputs.savefig(fig, "explore", "example", mode)
+outputs.savefig(fig, "explore", "example", mode, body=params)
 outputs.save_results("explore", mode, {k: res[k] for k in ("body", "label", "kind",
                                                            "commensurability", "omega_mean_n",
                                                            "omega_spread_n", "map_note")},

@@ -102,7 +102,7 @@ if z is not None:
     ax[1].set_ylabel("share of all orbits")
     ax[1].legend(fontsize=8)
     fig.tight_layout()
-    outputs.savefig(fig, study.SECTION, "slow_end", mode)
+    outputs.savefig(fig, study.SECTION, "slow_end", mode, body=params)
     plt.show()
     display(Markdown(
         f"{z['n_walks']} walks of {z['orbits'] // max(z['n_walks'], 1)} orbits from "

@@ -160,7 +160,7 @@ labels = ["stays in the island (one colour per start)", "leaves the island",
           r"half-widths $\pm\Delta\theta$, $\pm\Delta\omega$ (bisection)"]
 ax.legend(handles, labels, handler_map={tuple: HandlerTuple(ndivide=None)}, loc="upper right",
           fontsize=7.5, framealpha=0.85)
-outputs.savefig(fig, SECTION, "fig3", mode)
+outputs.savefig(fig, SECTION, "fig3", mode, body=params)
 plt.show()
 
 # %% [markdown]

@@ -109,7 +109,7 @@ ax.set_xlabel("orbit number")
 ax.set_ylabel(r"$\omega_{\rm ap}$ (n)")
 ax.set_title(rf"jumping resonance: {lo:.5f} n ↔ {hi:.5f} n, $\theta_{{\rm ap}}$ ≈ "
              f"{stats['theta_aphelion_mean']:.4f} rad")
-outputs.savefig(fig, SECTION, "fig7", mode)
+outputs.savefig(fig, SECTION, "fig7", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -140,7 +140,7 @@ axs[1].set_ylabel("share of the variance")
 axs[1].set_title(r"(b) periodogram of $\theta_{\rm ap}$ − π/2", fontsize=9)
 axs[1].legend(fontsize=7, loc="lower left")
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "theta", mode)
+outputs.savefig(fig, SECTION, "theta", mode, body=params)
 plt.show()
 
 # %%

@@ -189,7 +189,7 @@ ax.set_ylabel(r"triaxiality $\sigma = (B-A)/C$ (dimensionless)")
 ax.ticklabel_format(useOffset=False)
 ax.set_title(r"$\theta(0)=\pi$, $\omega(0)=964\,n$ at aphelion")
 ax.legend(loc="upper right", fontsize=8, facecolor="0.4", labelcolor="w", framealpha=0.9)
-outputs.savefig(fig, SECTION, "map", mode)
+outputs.savefig(fig, SECTION, "map", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -236,7 +236,7 @@ a2.set_ylabel("GALI(2) at aphelion (dimensionless)")
 a2.set_title(f"$e$ = {HY51.e}")
 a2.legend(fontsize=7)
 fig.tight_layout()
-outputs.savefig(fig, SECTION, "transition", mode)
+outputs.savefig(fig, SECTION, "transition", mode, body=params)
 plt.show()
 
 # %% [markdown]

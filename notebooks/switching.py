@@ -99,7 +99,7 @@ ax.set_ylabel(r"$\theta$ mod $\pi$ (rad)")
 ax.set_title(f"{verdict.commensurability} {verdict.kind} resonance, "
              rf"$\omega_{{\rm ap}}$ = {stats['omega_mean_n']:.4f} n")
 ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
-outputs.savefig(fig, SECTION, "fig6", mode)
+outputs.savefig(fig, SECTION, "fig6", mode, body=params)
 plt.show()
 
 # %% [markdown]
@@ -115,7 +115,7 @@ ax.set_xlabel("time from perihelion (days)")
 ax.set_ylabel(r"$\omega$ (n)")
 ax.ticklabel_format(axis="y", useOffset=False)
 ax.set_title("perihelion passage of the switching resonance")
-outputs.savefig(fig, SECTION, "burst", mode)
+outputs.savefig(fig, SECTION, "burst", mode, body=params)
 plt.show()
 
 # %%

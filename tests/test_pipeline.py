@@ -100,3 +100,44 @@ def test_a_run_that_may_not_wait_names_the_holder(root):
     assert second.returncode == 1 and f"being run by pid {first.pid}" in err
     first.communicate(timeout=600)
     assert first.returncode == 0
+
+
+def test_a_body_runs_the_sections_that_apply_to_it():
+    from hy51lib.run import paths
+    root = paths.project_root()
+    run, given, skipped = pipeline.body_sections("phaethon", pipeline.NOTEBOOKS, root, "ci")
+    assert run == ["captures", "ground_truth", "explore"]
+    assert set(skipped) == set(pipeline.NOTEBOOKS) - set(run)
+    assert "964:1" in skipped["island964"] and "moments" in skipped["euler3d"]
+    # the body's parameters, and ranges of its own instead of 2006 HY51's
+    assert given["explore"] == {"name": "3200 Phaethon", "e": 0.89, "period_days": 523.5,
+                                "sigma": 0.1, "a_au": 1.271}
+    assert given["ground_truth"]["omega0_range"] == "auto"
+    cap = given["captures"]
+    assert cap["fidelity_range"] == cap["omega0_range"] == cap["low_end_max_n"] == "auto"
+    assert "published" not in cap["map_kinds"] and "published" not in cap["refinement_grids"]
+    assert cap["refinement_grids"] == [g for g in pipeline.ci_parameters("captures", root)
+                                       ["refinement_grids"] if g != "published"]
+    # the paper's bodies: every section of their model, nothing derived
+    run, given, skipped = pipeline.body_sections("hy51", pipeline.NOTEBOOKS, root)
+    assert set(run) == set(pipeline.NOTEBOOKS) - {"euler3d"} and list(skipped) == ["euler3d"]
+    assert given["captures"] == {"name": "2006 HY51", "e": 0.9684, "period_days": 1523.0925,
+                                 "sigma": 0.2, "a_au": 2.59}
+    assert pipeline.body_sections("hy51-3d", pipeline.NOTEBOOKS, root)[0] == ["euler3d"]
+    with pytest.raises(ValueError, match="phaethon"):
+        pipeline.body_sections("Phaethon", pipeline.NOTEBOOKS, root)
+    # where a run writes: the body's own folder, or the paper's
+    assert pipeline.output_for("explore", given["explore"], root) is None
+    assert pipeline.output_for("explore", {"e": 0.98, "name": "2006 HY51 at e = 0.98"},
+                               root) == "hy51-e098"
+    assert pipeline.output_for("explore", {"e": 1.5}, root) is None   # refused later, by the notebook
+
+
+def test_a_body_and_its_parameters_by_hand_are_refused_together():
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    for args, msg in ((["--body", "pluto"], "body must be a key"),
+                      (["--body", "phaethon", "-p", "e=0.5"], "do not set them with -p")):
+        p = subprocess.run([sys.executable, "-m", "hy51lib.publish.pipeline", "run", "--mode",
+                            "ci", "explore", *args], env=env, capture_output=True, text=True,
+                           timeout=120)
+        assert p.returncode == 2 and msg in p.stderr

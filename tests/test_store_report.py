@@ -87,15 +87,19 @@ def test_rows_compare_only_results_of_the_papers_body(tmp_path):
            "tolerance": 0.1}
     rows = [dict(row, section=s) for s in ("p", "o", "l")]
     root = _mini_root(tmp_path, rows, {
-        "p": {"body": bodies["hy51"]["body"].as_dict(), "a": 1.5},
-        "o": {"body": bodies["phaethon"]["body"].as_dict(), "a": 1.0},
-        "l": {"a": 1.02}})
+        "p": {"body": bodies["hy51"]["body"].as_dict(), "a": 1.5}, "l": {"a": 1.02}})
+    # save_results puts another body's result in its own folder; one put by hand among
+    # the paper's is still not compared
+    phaethon = {"section": "o", "body": bodies["phaethon"]["body"].as_dict(), "a": 1.0}
+    assert outputs.save_results("o", "paper", phaethon, root=root) == \
+        root / "results" / "phaethon" / "paper" / "o.json"
+    (root / "results" / "paper" / "o.json").write_text(json.dumps(phaethon))
     table = {r["section"]: (r["status"], r["ours"]) for r in report.reproduction_table(root)}
     assert table == {"p": ("differs", 1.5), "o": ("other body", 1.0), "l": ("agrees", 1.02)}
     # the body's name and a do not change a result: HY51 renamed is still the paper's
     renamed = HY51.replace(name="another label", a=None).as_dict()
-    assert report.is_paper_body({"body": renamed}, root)
-    assert not report.is_paper_body({"body": HY51.replace(e=0.98).as_dict()}, root)
+    assert report.of_the_papers_body({"body": renamed}) and report.of_the_papers_body({})
+    assert not report.of_the_papers_body({"body": HY51.replace(e=0.98).as_dict()})
 
 
 def test_the_bodies_file():
@@ -106,6 +110,9 @@ def test_the_bodies_file():
     assert b["hy51"]["body"] == HY51 and b["hy51-3d"]["body"].key() == HY51_3D.key()
     assert {k for k, v in b.items() if v["paper"]} == {"hy51", "hy51-3d"}
     assert b["phaethon"]["body"].e == 0.89 and "assumed" in b["phaethon"]["source"]
+    with pytest.raises(ValueError, match="paper must be true"):
+        read_bodies(text.replace("    paper: false\n    source: >-\n      a = 1.271",
+                                 "    paper: true\n    source: >-\n      a = 1.271"))
     for bad, field in (("e: 0.890", "e: 1.5"), ("sigma: 0.1", "sigma: 0.1\n    colour: red"),
                        ("paper: false\n    source: >-\n      a = 1.271", "source: >-\n      a = 1.271")):
         with pytest.raises(ValueError, match="phaethon"):
@@ -212,3 +219,31 @@ def test_the_readme_glance_is_the_rendering_of_the_committed_results(tmp_path):
     f.write_text(json.dumps(doc))
     glance.write_glance(tmp_path)
     assert "(999 orbits)" in (tmp_path / "README.md").read_text(encoding="utf-8")
+
+
+def test_each_body_has_its_own_output_folders(tmp_path):
+    from hy51lib import HY51_3D
+    (tmp_path / "reference").mkdir()
+    (tmp_path / "reference" / "bodies.yaml").write_text(
+        (paths.project_root() / "reference" / "bodies.yaml").read_text())
+    e98 = HY51.replace(e=0.98, name="2006 HY51 at e = 0.98")
+    assert outputs.output_of(HY51, tmp_path) is None                 # the paper's
+    assert outputs.output_of(HY51_3D, tmp_path) is None
+    assert outputs.output_of(HY51.replace(name="renamed"), tmp_path) is None
+    assert outputs.output_of(e98, tmp_path) == "hy51-e098"           # an entry of the file
+    assert outputs.output_of(e98.replace(name="My Body #2"), tmp_path) == "my-body-2"
+    params = {"name": "3200 Phaethon", "e": 0.89, "period_days": 523.5, "sigma": 0.1,
+              "a_au": 1.271}
+    assert outputs.output_of(params, tmp_path) == "phaethon"
+    f = paths.folders("ci", tmp_path, "phaethon")
+    assert f["results"] == tmp_path / "results" / "phaethon" / "ci"
+    assert f["figures"] == tmp_path / "results" / "phaethon" / "ci" / "figures"
+    assert paths.folders("paper", tmp_path, "phaethon")["figures"] == \
+        tmp_path / "figures" / "phaethon"
+    for bad in ("paper", "ci", "figures", "../x", "Upper", ""):
+        with pytest.raises(ValueError, match="output"):
+            paths.folders("ci", tmp_path, bad)
+    out = outputs.save_results("s", "ci", {"body": e98.as_dict(), "x": 1}, root=tmp_path)
+    assert out == tmp_path / "results" / "hy51-e098" / "ci" / "s.json"
+    assert outputs.load_results("s", "ci", tmp_path, "hy51-e098")["x"] == 1
+    assert outputs.load_results("s", "ci", tmp_path) is None

@@ -298,3 +298,19 @@ def test_paper_accuracy_above_800n():
     e_t = rms(t.evaluate(w, ph)[0] - dw_d)
     e_s = rms(m.evaluate(w, ph)[0] - dw_d)
     assert e_s <= 3e-6 and e_s <= 2 * e_t
+
+
+def test_the_seam_of_a_body():
+    # 2006 HY51 keeps its measured seam; another body's is where its kicks fall below
+    # SEAM_KICK_N for good, so that every scanned spin above it kicks less
+    from hy51lib.body import Body
+    from hy51lib.maps import grid
+    assert symplectic.seam_for(HY51) == symplectic.SEAM_N == 800.0
+    for body in (Body(e=0.89, period=523.5, sigma=0.1), HY51.replace(e=0.98)):
+        s = symplectic.seam_for(body)
+        r = grid.spin_range(body)
+        above = [a for w, a in zip(r.omegas, r.amplitudes) if w >= s]
+        assert above and max(above) <= symplectic.SEAM_KICK_N
+        assert max(a for w, a in zip(r.omegas, r.amplitudes) if 0 < w < s) > \
+            symplectic.SEAM_KICK_N
+        assert s < grid.grid_for(body, "ci").omega_max

@@ -248,3 +248,55 @@ def test_refined_build_reuses_rows(tmp_path, monkeypatch):
     other = GridSpec(spec.bands, rtol=1e-9, atol=1e-9)
     with pytest.raises(ValueError, match="tolerances"):
         bspline.build(other.refine(2), HY51, reuse=coarse, progress=False)
+
+
+# ------------------------------------------------------------------ grids of any body
+
+def test_the_spin_range_of_known_bodies():
+    # The scan's sea against independent statements: 2006 HY51's sea ends near 1100 n
+    # (the paper) and its retrograde sea reaches -234 n (the ODE walks of ground_truth);
+    # at e = 0.98 the authors' script needs spins up to about 2300 n; 3200 Phaethon's
+    # sea lies below about 115 n.
+    from hy51lib.body import Body
+    from hy51lib.maps import grid
+    r = grid.spin_range(HY51)
+    assert 1000 < r.sea_max < 1200 and -300 < r.sea_min < -200
+    assert r.omega_max > 1500 and r.omega_min < -300 and r.orbits < 1000
+    # beyond the range no kick reaches tol_n; inside, the largest kick exceeds it
+    amps = dict(zip(r.omegas, r.amplitudes))
+    assert all(a < r.tol_n for w, a in amps.items() if w > r.omega_max or w < r.omega_min)
+    assert max(amps.values()) > 50
+    assert 2000 < grid.spin_range(HY51.replace(e=0.98)).sea_max < 2500
+    ph = grid.spin_range(Body(e=0.89, period=523.5, sigma=0.1))
+    assert 100 < ph.sea_max < 130 and ph.omega_max < 300
+
+
+def test_the_kick_is_linear_in_sigma_at_high_spin():
+    # First-order perturbation theory: far above the sea the kick is proportional to
+    # the torque, i.e. to sigma (independent of the scan's bookkeeping).
+    from hy51lib.maps.grid import _largest_kick
+    a1 = _largest_kick(HY51.replace(sigma=0.01), [1500.0], 16, 1e-12)[0]
+    a2 = _largest_kick(HY51.replace(sigma=0.02), [1500.0], 16, 1e-12)[0]
+    assert a2 / a1 == pytest.approx(2.0, rel=1e-3)
+
+
+def test_a_body_gets_the_measured_grid_or_one_derived_from_it():
+    from hy51lib.body import Body
+    from hy51lib.maps import grid
+    assert grid.grid_for(HY51, "paper") is grid.GRIDS["paper"]
+    assert grid.grid_for(HY51.replace(name="renamed", a=None), "ci") is grid.GRIDS["ci"]
+    ph = Body(e=0.89, period=523.5, sigma=0.1)
+    r = grid.spin_range(ph)
+    for mode in ("paper", "ci"):
+        g = grid.grid_for(ph, mode)
+        ref = grid.GRIDS[mode]
+        assert g.omega_min <= r.omega_min and g.omega_max >= r.omega_max
+        assert g.omega_max < ref.omega_max          # a smaller body of spins than HY51's
+        # the mode's resolutions, band by band, and its tolerances
+        assert {(b.step, b.n_phi) for b in g.bands} <= {(b.step, b.n_phi) for b in ref.bands}
+        assert (g.rtol, g.atol) == (ref.rtol, ref.atol)
+    assert bspline.table_path("ci", ph) != bspline.table_path("ci", HY51)
+    with pytest.raises(ValueError, match="tol_n"):
+        grid.spin_range(ph, tol_n=0.0)
+    with pytest.raises(ValueError, match="mode"):
+        grid.grid_for(ph, "fast")

@@ -44,7 +44,7 @@ def load(kind, body, mode="paper", *, spec=None, cache_dir=None, n_workers=None,
         As in ``bspline.build``.
     seam : float, optional
         ``kind="symplectic"``: the spin (units of n) from which on steps are
-        area-preserving (default ``symplectic.SEAM_N``).
+        area-preserving (default ``symplectic.seam_for(body)``).
     reuse : bspline.Table, optional
         Rows to copy instead of integrating when a B-spline table is built.
 
@@ -80,5 +80,5 @@ def load(kind, body, mode="paper", *, spec=None, cache_dir=None, n_workers=None,
         return table
     from . import symplectic
     from .._validate import check_finite
-    return symplectic.build(table, symplectic.SEAM_N if seam is None else
+    return symplectic.build(table, symplectic.seam_for(body) if seam is None else
                             check_finite("seam", seam))

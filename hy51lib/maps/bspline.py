@@ -57,7 +57,7 @@ from ..core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
 from ..run.store import load_npz, save_npz, stable_hash
 from . import cache
 from .base import FastMap
-from .grid import GRIDS, Band, GridSpec
+from .grid import GRIDS, Band, GridSpec, grid_for
 
 __all__ = ["Table", "load_or_build", "build", "table_path", "row_task", "KERNEL_VERSION",
            "TABLE_FORMAT_VERSION", "HEADER"]
@@ -232,20 +232,21 @@ def _table_key(spec, body):
 
 
 def table_path(spec_or_mode="paper", body=HY51, cache_dir=None) -> Path:
-    """The cache file of a table (``.cache/<mode>/tables/`` by default)."""
-    spec, mode = _resolve(spec_or_mode)
+    """The cache file of a table (``.cache/<mode>/tables/`` by default; a mode's table
+    is on the body's grid, ``grid.grid_for``)."""
+    spec, mode = _resolve(spec_or_mode, body)
     if cache_dir is None:
         from ..run.paths import cache_folder
         cache_dir = cache_folder(mode, "tables")
     return cache.table_file(cache_dir, "table", _table_key(spec, body))
 
 
-def _resolve(spec_or_mode):
+def _resolve(spec_or_mode, body):
     if isinstance(spec_or_mode, GridSpec):
         return spec_or_mode, "paper"
     if spec_or_mode not in GRIDS:
         raise ValueError(f"mode must be one of {tuple(GRIDS)} or a GridSpec, got {spec_or_mode!r}")
-    return GRIDS[spec_or_mode], spec_or_mode
+    return grid_for(body, spec_or_mode), spec_or_mode
 
 
 def row_task(task):
@@ -312,8 +313,8 @@ def build(spec_or_mode="paper", body=HY51, *, n_workers=None, executor=None,
     Table
     """
     from ..run.ensemble import default_workers, run_tasks
-    spec, _ = _resolve(spec_or_mode)
     body = check_body(body)
+    spec, _ = _resolve(spec_or_mode, body)
     p = planar.kernel_params(body)
     known = {} if reuse is None else _reusable_rows(reuse, spec, body)
     tasks, where = [], []
@@ -382,7 +383,9 @@ def load_or_build(body=HY51, mode="paper", *, spec=None, cache_dir=None, n_worke
     body : Body
         Orbit and shape.
     mode : {"paper", "ci"}
-        Which grid (``maps.grid.GRIDS[mode]``) and cache folder (``.cache/<mode>/tables``).
+        Which grid (``maps.grid.grid_for(body, mode)``: ``GRIDS[mode]`` for the body they
+        were measured on, else derived from the body) and cache folder
+        (``.cache/<mode>/tables``).
     spec : GridSpec, optional
         A grid other than the mode's (cached in the mode's folder under its own hash).
     cache_dir : path, optional
@@ -399,10 +402,10 @@ def load_or_build(body=HY51, mode="paper", *, spec=None, cache_dir=None, n_worke
     """
     if mode not in GRIDS:
         raise ValueError(f"mode must be one of {tuple(GRIDS)}, got {mode!r}")
-    spec = GRIDS[mode] if spec is None else spec
+    body = check_body(body)
+    spec = grid_for(body, mode) if spec is None else spec
     if not isinstance(spec, GridSpec):
         raise ValueError("spec must be a GridSpec")
-    body = check_body(body)
     if cache_dir is None:
         from ..run.paths import cache_folder
         cache_dir = cache_folder(mode, "tables")

@@ -30,9 +30,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import check_finite, check_tol
+import functools
 
-__all__ = ["Band", "GridSpec", "GRIDS"]
+from .._validate import check_finite, check_real, check_tol
+from ..body import HY51, check_body
+
+__all__ = ["Band", "GridSpec", "GRIDS", "MEASURED", "SpinRange", "spin_range", "derive_grid",
+           "grid_for", "sea_starts", "RANGE_TOL_N", "SEA_EDGE_N"]
 
 
 @dataclass(frozen=True)
@@ -178,3 +182,214 @@ GRIDS = {
                     Band(16.0, 470.0, 0.5, 32), Band(450.0, 1300.0, 1.0, 12)),
                    rtol=1e-10, atol=1e-10),
 }
+
+
+#: The body the mode grids ``GRIDS`` were measured on (their convergence study): 2006 HY51
+#: with σ = 0.2, by ``Body.key``.  Any other body gets a grid derived from it
+#: (``derive_grid``).
+MEASURED = {"body": HY51.key(), "grids": GRIDS}
+
+#: |dω| (units of n) below which a spin is outside the table's range (``spin_range``):
+#: at 1500 n, the top of 2006 HY51's paper grid, the largest one-orbit kick is 2.0e-3 n.
+RANGE_TOL_N = 2e-3
+#: |dω| (units of n) that marks the edge of the chaotic sea: a kick A sin 2φ per orbit
+#: makes a standard map of parameter K = 2π A, whose last invariant curve breaks at
+#: K ≈ 0.97, A ≈ 0.15 n.  2006 HY51's largest kick is 0.23 n at 1000 n and 0.09 n at
+#: 1100 n, where its sea ends (the paper's ≈ 1100 n).
+SEA_EDGE_N = 0.1
+
+
+@dataclass(frozen=True)
+class SpinRange:
+    """The spins of a body's one-orbit scan (``spin_range``), units of n.
+
+    Attributes
+    ----------
+    omega_min, omega_max : float
+        The table's range: the outermost scanned spins whose largest kick is at least
+        ``tol_n``, widened by one scan step.
+    sea_min, sea_max : float
+        The outermost spins whose largest kick is at least ``edge_n``: the chaotic
+        sea's extent by the standard-map criterion.
+    omegas, amplitudes : tuple of float
+        The scanned spins and the largest |dω| over the scan's phases at each.
+    tol_n, edge_n : float
+    orbits : int
+        One-orbit integrations of the scan.
+    """
+
+    omega_min: float
+    omega_max: float
+    sea_min: float
+    sea_max: float
+    omegas: tuple
+    amplitudes: tuple
+    tol_n: float
+    edge_n: float
+    orbits: int
+
+
+def _largest_kick(body, omegas, n_phi, rtol):
+    from ..core.bspline import direct_many
+    from ..core.dop853 import STATUS_OK, status_message
+    from .. import planar
+    w = np.repeat(np.asarray(omegas, dtype=np.float64), n_phi)
+    ph = np.tile(math.pi * np.arange(n_phi) / n_phi, len(omegas))
+    dw, dp = np.empty(w.size), np.empty(w.size)
+    st = direct_many(w, ph, planar.kernel_params(body), rtol, rtol, dw, dp)
+    if st != STATUS_OK:
+        raise RuntimeError(f"the spin scan's integration failed ({status_message(st)})")
+    return np.abs(dw).reshape(len(omegas), n_phi).max(axis=1)
+
+
+@functools.lru_cache(maxsize=64)
+def _spin_range(key, body, tol_n, edge_n, ratio, n_phi, rtol, limit):
+    # outward from ω = 0 in geometric steps from 1 n, each side until the largest kick
+    # stays below tol_n at 3 spins in a row
+    out = {}
+    orbits = 0
+    for sign in (1.0, -1.0):
+        ws, amps, below, w = [], [], 0, 1.0
+        while below < 3:
+            if w > limit:
+                raise ValueError(f"the largest kick stays above tol_n = {tol_n:g} n up to "
+                                 f"{sign * limit:g} n: no spin range below |omega| = {limit:g} n")
+            a = float(_largest_kick(body, [sign * w], n_phi, rtol)[0])
+            orbits += n_phi
+            ws.append(sign * w)
+            amps.append(a)
+            below = below + 1 if a < tol_n else 0
+            w *= ratio
+        out[sign] = (ws, amps)
+    ws = out[-1.0][0][::-1] + [0.0] + out[1.0][0]
+    amps = out[-1.0][1][::-1] + [float(_largest_kick(body, [0.0], n_phi, rtol)[0])] + out[1.0][1]
+    orbits += n_phi
+    ws, amps = np.array(ws), np.array(amps)
+    above = np.flatnonzero(amps >= tol_n)
+    sea = np.flatnonzero(amps >= edge_n)
+    lo = ws[max(above[0] - 1, 0)] if above.size else -1.0
+    hi = ws[min(above[-1] + 1, ws.size - 1)] if above.size else 1.0
+    return SpinRange(omega_min=float(min(lo, -1.0)), omega_max=float(max(hi, 1.0)),
+                     sea_min=float(ws[sea[0]]) if sea.size else 0.0,
+                     sea_max=float(ws[sea[-1]]) if sea.size else 0.0,
+                     omegas=tuple(float(x) for x in ws), amplitudes=tuple(float(x) for x in amps),
+                     tol_n=tol_n, edge_n=edge_n, orbits=orbits)
+
+
+def spin_range(body, tol_n=RANGE_TOL_N, edge_n=SEA_EDGE_N, *, ratio=1.15, n_phi=8,
+               rtol=1e-10, limit=1e4):
+    """The spins where a body's one-orbit kick matters: the table's range and the sea's.
+
+    One orbit (aphelion to aphelion) at ``n_phi`` phases of each spin, outward from
+    ω = 0 in steps of a factor ``ratio`` from 1 n on each side, until the largest |dω|
+    stays below ``tol_n`` at three spins in a row (a few hundred orbits in all).
+
+    Parameters
+    ----------
+    body : Body
+    tol_n : float
+        Kick (units of n) below which a spin needs no table (> 0).
+    edge_n : float
+        Kick (units of n) at the chaotic sea's edge (>= tol_n).
+    ratio : float
+        Step factor of the scan (in (1, 2]).
+    n_phi : int
+        Phases per spin (>= 2).
+    rtol : float
+        Tolerance of the integrations.
+    limit : float
+        Largest |spin| scanned (units of n).
+
+    Returns
+    -------
+    SpinRange
+        For 2006 HY51 (σ = 0.2): table −712.5 … 1648.1 n, sea −267.9 … 1083.7 n
+        in 856 orbits; at e = 0.98 sea −712.5 … 2179.6 n; 3200 Phaethon (σ = 0.1
+        assumed) sea −9.4 … 115.8 n (``tests/test_tables.py::
+        test_the_spin_range_of_known_bodies``).
+
+    Raises
+    ------
+    ValueError
+        A parameter out of range, or no range below ``limit``.
+    """
+    body = check_body(body)
+    tol_n = check_real("tol_n", tol_n, 0.0, lo_open=True)
+    edge_n = check_real("edge_n", edge_n, tol_n)
+    ratio = check_real("ratio", ratio, 1.0, 2.0, lo_open=True)
+    if int(n_phi) != n_phi or n_phi < 2:
+        raise ValueError(f"n_phi must be an integer >= 2, got {n_phi!r}")
+    rtol, _ = check_tol(rtol, 0.0)
+    limit = check_real("limit", limit, 10.0)
+    return _spin_range(repr(body.key()), body, tol_n, edge_n, ratio, int(n_phi), rtol, limit)
+
+
+def _round_out(x, step, up):
+    return (math.ceil(x / step) if up else math.floor(x / step)) * step
+
+
+def derive_grid(body, mode):
+    """A grid for a body the mode grids were not measured on: the mode grid's bands and
+    resolutions (``GRIDS[mode]``), their edges moved to the body.
+
+    The range is ``spin_range``'s.  The slow end keeps 2006 HY51's band, [−5, 20] n (its
+    0.1 n structure is set by the slow rotation near aphelion, not by the orbit); the
+    edge between the chaotic bulk and the high-spin band moves with the
+    perihelion-synchronous spin w_p = √(1 + e) / (1 − e)^{3/2} (470 n at 2006 HY51's
+    w_p = 249.8 n); steps and phases per band are the mode grid's (the ≈ 1 n ripple and
+    the slow end's structure are in units of n).  Bands that the range leaves out are
+    dropped.
+
+    Parameters
+    ----------
+    body : Body
+    mode : {"paper", "ci"}
+
+    Returns
+    -------
+    GridSpec
+    """
+    if mode not in GRIDS:
+        raise ValueError(f"mode must be one of {tuple(GRIDS)}, got {mode!r}")
+    body = check_body(body)
+    r = spin_range(body)
+    ref = GRIDS[mode]
+    retro, slow, bulk, high = ref.bands
+    wp = math.sqrt(1 + body.e) / (1 - body.e) ** 1.5
+    wp_ref = math.sqrt(1 + HY51.e) / (1 - HY51.e) ** 1.5
+    edge = max(bulk.omega_lo + 40 * bulk.step, _round_out(470.0 * wp / wp_ref, high.step, True))
+    lo, hi = r.omega_min, r.omega_max
+    bands = []
+    if lo < slow.omega_lo - 8 * retro.step:
+        bands.append(Band(_round_out(lo, retro.step, False), retro.omega_hi, retro.step,
+                          retro.n_phi))
+    top_slow = slow.omega_hi
+    bands.append(Band(slow.omega_lo, top_slow, slow.step, slow.n_phi))
+    if hi > top_slow:
+        b_hi = min(edge, _round_out(hi, bulk.step, True))
+        b_hi = max(b_hi, bulk.omega_lo + 8 * bulk.step + (top_slow - bulk.omega_lo))
+        bands.append(Band(bulk.omega_lo, _round_out(b_hi, bulk.step, True), bulk.step,
+                          bulk.n_phi))
+        if hi > bands[-1].omega_hi:
+            h_lo = _round_out(bands[-1].omega_hi - 8 * high.step - 12.0, high.step, False)
+            h_hi = max(_round_out(hi, high.step, True), h_lo + 8 * high.step)
+            bands.append(Band(h_lo, h_hi, high.step, high.n_phi))
+    return GridSpec(tuple(bands), ref.rtol, ref.atol)
+
+
+def grid_for(body, mode):
+    """The mode's grid of a body: the measured ``GRIDS[mode]`` for the body they were
+    measured on (``MEASURED``), else ``derive_grid(body, mode)``."""
+    if mode not in GRIDS:
+        raise ValueError(f"mode must be one of {tuple(GRIDS)}, got {mode!r}")
+    body = check_body(body)
+    if body.key() == MEASURED["body"]:
+        return MEASURED["grids"][mode]
+    return derive_grid(body, mode)
+
+
+def sea_starts(body):
+    """Default initial spins inside a body's chaotic sea: [0, 0.88 × the sea's top]
+    (units of n; the paper's 0 … 970 n is 0.88 of 2006 HY51's 1100 n)."""
+    r = spin_range(check_body(body))
+    return [0.0, round(0.88 * r.sea_max, 3)]

@@ -108,9 +108,28 @@ __all__ = ["SymplecticMap", "build", "step", "fit_gradients", "REASONS", "REASON
 KERNEL_VERSION = 1
 REASONS = {**_WALK_REASONS, REASON_NEWTON: "newton_failed"}
 
-#: The default seam (units of n): the spin from which on steps are area-preserving
-#: (module notes, "Accuracy, and the seam").
+#: The seam of 2006 HY51 (units of n): the spin from which on steps are area-preserving
+#: (module notes, "Accuracy, and the seam"), measured on the body ``grid.MEASURED`` names.
 SEAM_N = 800.0
+#: The largest one-orbit kick (units of n) above the seam: where dω ≲ 1.4 n the fit of G
+#: is as good as the table (2006 HY51's largest kick is 1.38 n at 800 n).
+SEAM_KICK_N = 1.4
+
+
+def seam_for(body):
+    """The seam of a body's area-preserving map (units of n): ``SEAM_N`` for the body it
+    was measured on (``grid.MEASURED``); for any other, the lowest spin of its one-orbit
+    scan (``grid.spin_range``) above which every scanned spin's largest kick is at most
+    ``SEAM_KICK_N`` (2006 HY51's criterion), rounded up to 1 n.  For 3200 Phaethon
+    (σ = 0.1) 68 n; at e = 0.98, 1650 n (``tests/test_symplectic.py::
+    test_the_seam_of_a_body``)."""
+    from .grid import MEASURED, spin_range
+    if body.key() == MEASURED["body"]:
+        return SEAM_N
+    r = spin_range(body)
+    ws, amps = np.array(r.omegas), np.array(r.amplitudes)
+    big = ws[(ws > 0) & (amps > SEAM_KICK_N)]
+    return float(math.ceil(big.max() if big.size else 20.0)) + 1.0
 
 
 def _samples(table, seam):
@@ -183,16 +202,17 @@ class SymplecticMap(FastMap):
         self.spec = table.spec
 
     @classmethod
-    def from_table(cls, table, seam=SEAM_N, *, margin=25.0, lam=1e-4, ridge=1e-12,
+    def from_table(cls, table, seam=None, *, margin=25.0, lam=1e-4, ridge=1e-12,
                    weight_dphi=1.0, min_D=0.02):
         """Fit G to the table's samples above ``seam`` (no new integration).
 
         Parameters
         ----------
         table : maps.bspline.Table
-        seam : float
-            Spin (units of n) from which on the map is symplectic (default 800 n: see
-            the module notes on accuracy); inside the table, at least 8 steps below its
+        seam : float, optional
+            Spin (units of n) from which on the map is symplectic (default: the table's
+            body's, ``seam_for``: 800 n for 2006 HY51, see the module notes on
+            accuracy); inside the table, at least 8 steps below its
             top (the type exists only where w ↦ w' is monotone: ≳ 200 n for 2006 HY51).
         lam : float
             Weight of the second-difference penalty relative to the mean diagonal of the
@@ -211,7 +231,7 @@ class SymplecticMap(FastMap):
         """
         if not isinstance(table, Table):
             raise ValueError(f"table must be a hy51lib.maps.bspline.Table, got {type(table).__name__}")
-        seam = check_finite("seam", seam)
+        seam = check_finite("seam", seam_for(table.body) if seam is None else seam)
         for nm, x in (("lam", lam), ("ridge", ridge), ("weight_dphi", weight_dphi)):
             if not check_finite(nm, x) > 0:
                 raise ValueError(f"{nm} must be > 0, got {x!r}")
@@ -379,8 +399,9 @@ def _gband_many(gp, h, Ps, phis):
     return out
 
 
-def build(table, seam=SEAM_N, **kw):
-    """``SymplecticMap.from_table(table, seam, **kw)``."""
+def build(table, seam=None, **kw):
+    """``SymplecticMap.from_table(table, seam, **kw)``; ``seam`` None: the table's body's
+    (``seam_for``)."""
     return SymplecticMap.from_table(table, seam, **kw)
 
 

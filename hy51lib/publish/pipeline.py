@@ -6,13 +6,18 @@ Usage::
     python -m hy51lib.publish.pipeline run --mode ci switching       # one section, CI values
     python -m hy51lib.publish.pipeline run --mode paper jumping -p n_orbits=80
     python -m hy51lib.publish.pipeline run --mode paper --scheduler tcp://host:8786
+    python -m hy51lib.publish.pipeline run --mode ci --body phaethon    # another body
     python -m hy51lib.publish.pipeline report                        # REPRODUCTION.md only
 
 Sources are jupytext percent-format scripts ``notebooks/<section>.py`` whose first
 code cell is tagged ``parameters`` (the paper's values).  In CI mode the values of
 ``notebooks/ci.yaml`` are injected; ``-p name=value`` injects more.  A name that the
 parameters cell does not assign is an error, raised before anything runs or is written.
-The executed notebook is written to ``results/<mode>/notebooks/<section>.ipynb``.
+The executed notebook is written to ``results/<mode>/notebooks/<section>.ipynb`` (of a
+body that is not the paper's, to its own folder: ``results/<output>/<mode>/notebooks/``,
+``run.outputs.output_of``).  ``--body KEY`` injects the parameters of a body of
+``reference/bodies.yaml`` into every section that applies to it and skips the others,
+saying why (``PAPER_BODY_ONLY``, ``SECTIONS_3D``).
 
 Runs side by side on one checkout are safe: every run works on temporary files of its
 own (unique names) and replaces its outputs atomically, so no run ever reads another's
@@ -36,6 +41,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..run.outputs import bodies, output_of
 from ..run.paths import folders, project_root, relative
 from ..run.store import atomic_write_text
 from .glance import write_glance
@@ -82,6 +88,94 @@ def parameter_names(section, root=None) -> list:
     raise ValueError(f"notebooks/{section}.py has no cell tagged 'parameters'")
 
 
+def notebook_parameters(section, root=None) -> dict:
+    """The values the ``parameters`` cell of ``notebooks/<section>.py`` assigns (literals
+    only, read from the source, nothing executed)."""
+    import jupytext
+    root = Path(root) if root is not None else project_root()
+    nb = jupytext.read(root / "notebooks" / f"{section}.py")
+    for cell in nb.cells:
+        if cell.cell_type == "code" and "parameters" in cell.metadata.get("tags", []):
+            return {t.id: ast.literal_eval(node.value) for node in ast.parse(cell.source).body
+                    if isinstance(node, ast.Assign) for t in node.targets
+                    if isinstance(t, ast.Name)}
+    raise ValueError(f"notebooks/{section}.py has no cell tagged 'parameters'")
+
+
+def output_for(section, params, root=None):
+    """The output folder (``run.outputs.output_of``) of a run of ``section`` with the
+    injected ``params``: None for the paper's bodies.  A body the parameters do not make
+    (a bad value) gives None: the notebook's own validation then refuses it."""
+    values = {**notebook_parameters(section, root), **params}
+    try:
+        return output_of(values, root)
+    except ValueError:
+        return None
+
+
+#: Sections about the paper's body alone, with the reason: with another body
+#: (``run --body``) they are skipped, saying why.
+PAPER_BODY_ONLY = {
+    "switching": "it starts on 2006 HY51's 4169:4 switching resonance (1042.25 n)",
+    "jumping": "it starts on 2006 HY51's jumping resonance (958.58 n)",
+    "island964": "it measures 2006 HY51's 964:1 island",
+    "chain": "it measures 2006 HY51's 1927:2, 1929:2, 1931:2 chain",
+    "atlas": "its scan (950-1100 n) and its captures cross-check are 2006 HY51's",
+    "euler3d": "it follows 2006 HY51's 964:1 resonance in 3D",
+    "sigma_e": "it maps where 2006 HY51's 964:1 resonance exists (the start 964 n, the grid "
+               "e = 0.95-0.99)",
+}
+#: What a run of another body injects into a section besides the body: its ranges
+#: derived from the body (``maps.grid.sea_starts`` and ``spin_range``), not 2006 HY51's
+#: 0-970 n starts, 15-1090 n fidelity test and 100 n low end; and no authors' map (their
+#: grid and FITPACK fit are 2006 HY51's).
+DERIVED = {"ground_truth": {"omega0_range": "auto"},
+           "captures": {"omega0_range": "auto", "fidelity_range": "auto",
+                        "low_end_max_n": "auto",
+                        "map_kinds": lambda v: [k for k in v if k != "published"],
+                        "refinement_grids": lambda v: [g for g in v if g != "published"]}}
+#: Sections whose body is given by its principal moments (the others by sigma).
+SECTIONS_3D = ("euler3d",)
+
+
+def body_sections(key, sections, root=None, mode="paper"):
+    """The sections a run of the body ``key`` of ``reference/bodies.yaml`` runs, their
+    injected body parameters, and the skipped ones with the reason.
+
+    Returns
+    -------
+    (list of str, dict, dict)
+        Sections to run, ``{section: parameters}`` (``body.body_params``, and for another
+        body than the paper's the ``DERIVED`` ones), ``{section: reason}``.
+    """
+    known = bodies(root)
+    if key not in known:
+        raise ValueError(f"body must be a key of reference/bodies.yaml ({', '.join(known)}), "
+                         f"got {key!r}")
+    entry = known[key]
+    three_d = "moments" in entry["params"]
+    run, skipped = [], {}
+    for s in sections:
+        if (s in SECTIONS_3D) != three_d:
+            skipped[s] = ("the body has no principal moments (the 3D model needs A, B, C)"
+                          if not three_d else "the body is given by its moments, for the 3D "
+                          "model only")
+        elif not entry["paper"] and s in PAPER_BODY_ONLY:
+            skipped[s] = PAPER_BODY_ONLY[s]
+        else:
+            run.append(s)
+    params = {}
+    for s in run:
+        params[s] = dict(entry["params"])
+        if not entry["paper"]:
+            # a callable of DERIVED maps the value the run would otherwise have
+            current = {**notebook_parameters(s, root),
+                       **(ci_parameters(s, root) if mode == "ci" else {})}
+            params[s].update({k: v(current[k]) if callable(v) else v
+                              for k, v in DERIVED.get(s, {}).items()})
+    return run, params, skipped
+
+
 def check_parameters(section, params, root=None):
     """ValueError unless every name of ``params`` is a parameter of the section's
     notebook (its ``parameters`` cell); the error names the unknown ones and the accepted
@@ -93,20 +187,20 @@ def check_parameters(section, params, root=None):
                          f"for section {section!r}; accepted names: {', '.join(known)}")
 
 
-def lock_path(section, mode, root=None):
+def lock_path(section, mode, root=None, output=None):
     """The lock file of one section's runs in one checkout and mode.
 
     It lives in the system's temporary directory, named by a digest of the resolved
     output folder: two checkouts never share a lock, two runs in one checkout always do,
     and nothing is written into the checkout before the notebook's own validation runs.
     """
-    out_dir = Path(folders(mode, root)["notebooks"]).resolve()
+    out_dir = Path(folders(mode, root, output)["notebooks"]).resolve()
     key = hashlib.sha256(str(out_dir).encode()).hexdigest()[:16]
     return Path(tempfile.gettempdir()) / "hy51lib-locks" / f"{key}-{section}.lock"
 
 
 @contextlib.contextmanager
-def section_lock(section, mode, root=None, wait=True, stream=None):
+def section_lock(section, mode, root=None, wait=True, stream=None, output=None):
     """Hold the lock of one section's run (the file ``lock_path`` names).
 
     A second run of the same section and mode waits until the first is done, saying
@@ -115,7 +209,7 @@ def section_lock(section, mode, root=None, wait=True, stream=None):
     releases it; the file records the holder (host, pid, start time) for the message.
     """
     stream = stream if stream is not None else sys.stderr
-    path = lock_path(section, mode, root)
+    path = lock_path(section, mode, root, output)
     path.parent.mkdir(parents=True, exist_ok=True)
     fh = open(path, "a+")
     try:
@@ -170,7 +264,8 @@ def execute(section, mode="paper", extra=None, root=None, log_output=False, wait
         params.update(ci_parameters(section, root))
     params.update(extra or {})
     check_parameters(section, params, root)
-    out_dir = folders(mode, root)["notebooks"]
+    output = output_for(section, params, root)
+    out_dir = folders(mode, root, output)["notebooks"]
     nb = jupytext.read(src)
     nb.metadata.setdefault("kernelspec", {"name": "python3", "display_name": "Python 3",
                                           "language": "python"})
@@ -180,7 +275,7 @@ def execute(section, mode="paper", extra=None, root=None, log_output=False, wait
     tag = f"{os.getpid()}-{time.monotonic_ns()}"
     src_ipynb = out_dir / f".{section}.{tag}.input.ipynb"
     tmp_out = out_dir / f".{section}.{tag}.ipynb"
-    with section_lock(section, mode, root, wait=wait):
+    with section_lock(section, mode, root, wait=wait, output=output):
         jupytext.write(nb, src_ipynb)
         t0 = time.perf_counter()
         # The kernel draws with the inline backend whatever MPLBACKEND the caller set (the
@@ -255,6 +350,9 @@ def main(argv=None):
     run.add_argument("--log-output", action="store_true")
     run.add_argument("--no-wait", action="store_true",
                      help="stop at once if another run holds a section, instead of waiting")
+    run.add_argument("--body", metavar="KEY", default=None,
+                     help="run the sections that apply to this body of reference/bodies.yaml "
+                          "(its parameters injected; results in results/KEY/<mode>/)")
     run.add_argument("--scheduler", metavar="ADDRESS", default=None,
                      help="run every study's parallel work on this Dask scheduler "
                           "(tcp://host:8786; the cache folder must be shared with the workers)")
@@ -274,7 +372,19 @@ def main(argv=None):
             if s not in available_sections(root):
                 raise ValueError(f"section must be one of {available_sections(root)}, "
                                  f"got {s!r}")
-            check_parameters(s, {"mode": args.mode, **extra}, root)
+        extras = {s: dict(extra) for s in sections}
+        if args.body is not None:
+            sections, given, skipped = body_sections(args.body, sections, root, args.mode)
+            for s in sections:
+                both = sorted(set(given[s]) & set(extra))
+                if both:
+                    raise ValueError(f"--body {args.body} gives {both}: do not set them "
+                                     f"with -p")
+            extras = {s: {**given[s], **extra} for s in sections}
+            for s, why in skipped.items():
+                print(f"[{args.mode}] {s}: skipped for {args.body}: {why}")
+        for s in sections:
+            check_parameters(s, {"mode": args.mode, **extras[s]}, root)
         if args.scheduler is not None:
             _use_scheduler(args.scheduler)
     except (ValueError, OSError, RuntimeError) as exc:
@@ -283,12 +393,12 @@ def main(argv=None):
     failed = []
     for s in sections:
         try:
-            execute(s, args.mode, extra, root, log_output=args.log_output,
+            execute(s, args.mode, extras[s], root, log_output=args.log_output,
                     wait=not args.no_wait)
         except Exception as exc:  # keep going, report at the end
             print(f"[{args.mode}] {s}: FAILED: {exc}", file=sys.stderr)
             failed.append(s)
-    if args.mode == "paper":
+    if args.mode == "paper" and (args.body is None or bodies(root)[args.body]["paper"]):
         print(write_reproduction(root))
         print(write_glance(root))
     if failed:

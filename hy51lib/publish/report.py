@@ -11,13 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..body import Body, read_bodies
 from ..run.paths import project_root
-from ..run.outputs import load_results, recorded_body
+from ..run.outputs import is_paper_body, load_results, recorded_body
 from ..run.store import atomic_write_text
 
-__all__ = ["reference_rows", "paper_bodies", "is_paper_body", "reproduction_table",
-           "write_reproduction"]
+__all__ = ["reference_rows", "of_the_papers_body", "reproduction_table", "write_reproduction"]
 
 
 # ----------------------------------------------------------------------------- table
@@ -29,22 +27,12 @@ def reference_rows(root=None):
     return yaml.safe_load((root / "reference" / "paper_values.yaml").read_text())["rows"]
 
 
-def paper_bodies(root=None):
-    """The paper's own bodies (``paper: true`` in ``reference/bodies.yaml``), by key."""
-    root = Path(root) if root is not None else project_root()
-    bodies = read_bodies((root / "reference" / "bodies.yaml").read_text())
-    return {k: v["body"] for k, v in bodies.items() if v["paper"]}
-
-
-def is_paper_body(doc, root=None):
-    """Whether a results document is of one of the paper's bodies (by the parameters that
-    change a result, ``Body.key``).  A document that records no body was written when
-    every section was of 2006 HY51: it is."""
+def of_the_papers_body(doc):
+    """Whether a results document is of one of the paper's bodies (``run.outputs.
+    is_paper_body``).  A document that records no body was written when every section
+    was of 2006 HY51: it is."""
     rec = recorded_body(doc)
-    if rec is None:
-        return True
-    key = Body.from_dict(rec).key()
-    return any(b.key() == key for b in paper_bodies(root).values())
+    return rec is None or is_paper_body(rec)
 
 
 def _lookup(doc, key):
@@ -155,7 +143,7 @@ def reproduction_table(root=None, mode="paper"):
         if sec not in cache:
             cache[sec] = load_results(sec, mode, root)
         doc = cache[sec]
-        if doc is not None and not is_paper_body(doc, root):
+        if doc is not None and not of_the_papers_body(doc):
             rows.append({**row, "ours": _lookup(doc, row["key"]),
                          "ours_text": _fmt(_lookup(doc, row["key"])), "difference": "—",
                          "status": "other body",

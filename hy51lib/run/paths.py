@@ -7,15 +7,22 @@ mode       statistics, executed notebooks   figures
 ``ci``     ``results/ci/``                  ``results/ci/figures/``
 =========  ===============================  ===============================
 
+These are the folders of the paper's bodies.  The results of any other body go to its
+own ``output`` folder (``folders(mode, output=...)``, named by ``run.outputs.output_of``
+from the body): ``results/<output>/<mode>/`` and, in paper mode, ``figures/<output>/``
+(``results/<output>/ci/figures/`` in CI mode).
+
 Heavy intermediate data (sections, tables, ensembles, checkpoints) are cached under
 ``.cache/<mode>/`` (``folders(mode)["cache"]``) so plotting never reruns a simulation.
 """
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
-__all__ = ["MODES", "project_root", "check_mode", "folders", "cache_folder", "relative"]
+__all__ = ["MODES", "project_root", "check_mode", "check_output", "folders", "cache_folder",
+           "relative"]
 
 
 MODES = ("paper", "ci")
@@ -42,13 +49,37 @@ def check_mode(mode):
     return mode
 
 
-def folders(mode, root=None) -> dict:
-    """Output folders of a mode: ``results``, ``figures``, ``notebooks``, ``cache``."""
+def check_output(output):
+    """``output`` if it names a body's own output folder (lower-case letters, digits,
+    '.', '_', '-'; not a mode's name), or None; else ``ValueError``."""
+    if output is None:
+        return None
+    if (not isinstance(output, str) or not re.fullmatch(r"[a-z0-9][a-z0-9._-]*", output)
+            or output in MODES or output == "figures"):
+        raise ValueError(f"output must be a folder name of lower-case letters, digits, '.', "
+                         f"'_' and '-' (not {list(MODES)} or 'figures'), got {output!r}")
+    return output
+
+
+def folders(mode, root=None, output=None) -> dict:
+    """Output folders of a mode: ``results``, ``figures``, ``notebooks``, ``cache``.
+
+    Parameters
+    ----------
+    mode : {"paper", "ci"}
+    root : path, optional
+        The project root (``project_root()``).
+    output : str, optional
+        The output folder of a body that is not the paper's (``run.outputs.output_of``);
+        None: the paper's bodies' folders.  The cache is shared (its keys hash the body).
+    """
     check_mode(mode)
+    output = check_output(output)
     root = Path(root) if root is not None else project_root()
-    res = root / "results" / mode
+    res = root / "results" / mode if output is None else root / "results" / output / mode
+    fig = (root / "figures" if output is None else root / "figures" / output)
     d = {"results": res,
-         "figures": root / "figures" if mode == "paper" else res / "figures",
+         "figures": fig if mode == "paper" else res / "figures",
          "notebooks": res / "notebooks",
          "cache": root / ".cache" / mode}
     for p in d.values():

@@ -277,7 +277,8 @@ def _captures_check(p, rows):
         such end state, units of n, or None), ``lowest_stable_comm`` ("p:q" or None),
         ``n_stable`` (end states on such islands).
     """
-    doc = outputs.load_results("captures", CAPTURES_MODE)
+    doc = outputs.load_results("captures", CAPTURES_MODE,
+                               output=outputs.output_of(body_from_params(p)))
     theirs = None if doc is None else outputs.recorded_body(doc)
     other = theirs is not None and Body.from_dict(theirs).key() != body_from_params(p).key()
     ends = None if other else _capture_end_states(doc)
@@ -405,7 +406,8 @@ def compute(params):
         "captures_on_stable_regular": cap["n_stable"],
         "captures_lowest_stable_regular_n": cap["lowest_stable"],
         "captures_lowest_stable_regular_commensurability": cap["lowest_stable_comm"],
-        "catalogue_csv": paths.relative(paths.folders(p["mode"])["results"] / "atlas.csv"),
+        "catalogue_csv": paths.relative(paths.folders(
+            p["mode"], output=outputs.output_of(body_from_params(p)))["results"] / "atlas.csv"),
         "orbits_integrated": orbits,
         "compute_wall_seconds": float(scan["wall_seconds"]) + float(cent["wall_seconds"]),
         "compute_cpu_seconds": cpu,

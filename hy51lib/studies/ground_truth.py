@@ -77,10 +77,10 @@ def validate(params):
     params : dict
         Any of the keys of ``DEFAULTS``: ``mode`` ("paper" or "ci"); the body (``name``,
         ``e`` in [0, 1), ``period_days`` > 0, ``sigma`` in (0, 1), ``a_au`` > 0);
-        ``master_seed``
-        (integer >= 0); ``omega0_range`` and ``zero_range`` (pairs low < high, units of
-        n); the detector (``band_n`` > 0, ``rate_rad_per_day`` >= 0, ``quiet_orbits``
-        >= 1, ``stickiness_quiets``: orbit counts >= 1); ``zero_walks`` and
+        ``master_seed`` (integer >= 0); ``omega0_range`` and ``zero_range`` (pairs low <
+        high, units of n; ``omega0_range`` may be ``"auto"``: the body's sea,
+        ``maps.grid.sea_starts``); the detector (``band_n`` > 0, ``rate_rad_per_day`` >=
+        0, ``quiet_orbits`` >= 1, ``stickiness_quiets``: orbit counts >= 1); ``zero_walks`` and
         ``sea_walks`` (integers >= 0), ``zero_orbits``, ``zero_stage``, ``sea_orbits``,
         ``sea_stage`` (integers >= 1); ``rtol`` in [1e-16, 1e-3]; ``n_workers`` >= 0.
 
@@ -94,7 +94,8 @@ def validate(params):
     p["mode"] = paths.check_mode(p["mode"])
     p.update(body_params(body_from_params(p)))
     p["master_seed"] = check_seed(p["master_seed"], "master_seed")
-    p["omega0_range"] = _range(p, "omega0_range")
+    if p["omega0_range"] != "auto":         # "auto": the body's sea (maps.grid.sea_starts)
+        p["omega0_range"] = _range(p, "omega0_range")
     p["zero_range"] = _range(p, "zero_range")
     p["band_n"] = check_real("band_n", p["band_n"], 0.0, lo_open=True)
     p["rate_rad_per_day"] = check_real("rate_rad_per_day", p["rate_rad_per_day"], 0.0)
@@ -204,11 +205,12 @@ def compute(params):
                                omega0_range=p["omega0_range"], band_n=p["band_n"],
                                rate_rad_per_day=p["rate_rad_per_day"],
                                quiet_orbits=p["quiet_orbits"],
-                               stickiness_quiets=p["stickiness_quiets"]))
+                               stickiness_quiets=p["stickiness_quiets"])).resolved()
+    p = dict(p, omega0_range=list(cp.omega0_range))
     # the captures' cache folder: the same walks, whichever section asks for them
     run = cparams.Run(paths.cache_folder(p["mode"], "captures"),
                       p["n_workers"] or ensemble.default_workers())
-    out = {"body": body.as_dict()}
+    out = {"body": body.as_dict(), "omega0_range_n": list(cp.omega0_range)}
     for which, rng, name in (("zero", p["zero_range"], "captures-ode-walks-zero"),
                              ("sea", None, "captures-ode-walks")):
         n_walks = p[f"{which}_walks"]
@@ -226,7 +228,7 @@ def compute(params):
         out[which] = s
         out[f"{which}_walks_data"] = q
     out["slow_end_verdict"] = slow_end_verdict(out["zero"], outputs.load_results(
-        "captures", p["mode"]))
+        "captures", p["mode"], output=outputs.output_of(body)))
     out["wall_seconds"] = time.perf_counter() - t0
     return out
 
@@ -265,4 +267,4 @@ def slow_end_verdict(zero, captures):
 
 
 #: Keys of ``compute``'s result that go into the saved JSON.
-SAVED = ("zero", "sea", "slow_end_verdict", "body", "wall_seconds")
+SAVED = ("zero", "sea", "slow_end_verdict", "body", "omega0_range_n", "wall_seconds")

@@ -99,7 +99,7 @@ def compute(params, *, table=None, maps=None) -> dict:
         ``maps`` (``compare.other_maps``), ``arbiter`` (``compare.ode_arbiter``),
         ``stickiness`` (``compare.sticky``, or None), ``refinement`` (rows).
     """
-    p = validate(params)
+    p = validate(params).resolved()      # "auto" ranges derived from the body
     t_start = time.perf_counter()
     body = p.body()
     run = Run(paths.cache_folder(p.mode, "captures"), p.n_workers or ensemble.default_workers())

@@ -15,7 +15,7 @@ from ...maps import load as load_map
 from ...maps import symplectic
 from . import arbiter, stickiness
 from .stats import captured_by, statistics
-from .table import AREA_RANGE_BULK, area_error
+from .table import area_error, ranges
 from .walks import census, example_walk, onsets, permanence, regular_states, run_walks, \
     walker_ns_per_orbit
 
@@ -54,9 +54,10 @@ def map_block(m, walks, rows, p, n_trials, max_orbits, escape=None):
         captured_by(walks, n_trials, min(50_000_000, max_orbits)).mean())
     # a map not periodic in φ (the published one) has no derivative across φ = 0 ≡ π
     margin = 1e-4 if m.kind == "published" else 0.0
-    out["area_error_rms"], out["area_error_mean"] = area_error(m, phi_margin=margin)
+    rg = ranges(p.body())
+    out["area_error_rms"], out["area_error_mean"] = area_error(m, rg.area, phi_margin=margin)
     out["area_error_rms_bulk"], out["area_error_mean_bulk"] = area_error(
-        m, AREA_RANGE_BULK, phi_margin=margin)
+        m, rg.area_bulk, phi_margin=margin)
     out["orbits_simulated"] = float(walks["n_orbits"].sum())
     out["ensemble_seconds"] = float(walks["seconds"])
     out["ns_per_orbit_core"] = walker_ns_per_orbit(walks)

@@ -53,7 +53,7 @@ from ...maps.grid import Band, GridSpec
 from ...run import store
 from .params import GRIDS
 from .stats import BOOTSTRAP_SEED, bootstrap, captured_by, cut, quantile
-from .table import AREA_RANGE_BULK, area_error
+from .table import area_error, ranges
 from .walks import NAMED, run_walks
 
 __all__ = ["GRIDS", "REFINED", "CUTS", "LABELS", "published_grid_table", "coarse_factors",
@@ -189,8 +189,9 @@ def grid_row(t, m, fid, n, orbits, p, run, walked, name):
     """
     w, ran, reused = walks_on(m, n, orbits, p, run, walked, name)
     f = diagnostics.fidelity(m, reference=fid)
-    a_hi, a_mean = area_error(m)
-    a_bulk, _ = area_error(m, AREA_RANGE_BULK)
+    rg = ranges(p.body())
+    a_hi, a_mean = area_error(m, rg.area)
+    a_bulk, _ = area_error(m, rg.area_bulk)
     return {"n_points": t.spec.n_points, "steps_n": [b.step for b in t.spec.bands],
             "rms_n": f["rms_n"], "rms_high_n": f["rms_high_n"], "area_error_rms_high": a_hi,
             "area_error_mean_high": a_mean, "area_error_rms_bulk": a_bulk, "n_trials": n,
@@ -329,7 +330,7 @@ def refinement(table, fid, p, run, walked, *, published=None, fitted=None):
         The map whose samples make the ``published`` grid (default: the mode's).
     fitted : maps.symplectic.SymplecticMap, optional
         The area-preserving map already fitted to ``table`` (its seam is every grid's);
-        default: fitted here, at ``maps.symplectic.SEAM_N``.
+        default: fitted here, at the body's seam (``maps.symplectic.seam_for``).
 
     Returns
     -------
@@ -344,7 +345,7 @@ def refinement(table, fid, p, run, walked, *, published=None, fitted=None):
     n = min(p.refinement_trials, p.n_trials)
     orbits = p.refinement_max_orbits
     tabs = grid_tables(table, p.refinement_grids, run, published=published, mode=p.mode)
-    seam = symplectic.SEAM_N if fitted is None else fitted.seam
+    seam = symplectic.seam_for(table.body) if fitted is None else fitted.seam
     rows = []
     seconds = float(tabs["fine"].info.get("build_seconds") or 0.0) if "fine" in tabs else 0.0
     for g in p.refinement_grids:

@@ -16,6 +16,7 @@ from ... import fastmap
 from ..._validate import check_int, check_names, check_real, check_seed, with_defaults
 from ...body import body_from_params
 from ...maps.grid import GRIDS as TABLE_GRIDS
+from ...maps.grid import MEASURED, sea_starts, spin_range
 from ...run import paths
 
 __all__ = ["Params", "Run", "DEFAULTS", "OTHER_MAPS", "GRIDS", "validate"]
@@ -42,6 +43,8 @@ class Params:
     """The paper's parameters of §2 (the ``parameters`` cell of ``notebooks/captures.py``).
 
     Orbit counts and sizes are ints, spins floats in units of n; sequences are tuples.
+    ``omega0_range``, ``fidelity_range`` and ``low_end_max_n`` may be ``"auto"``:
+    derived from the body when the section runs (``resolved``).
     Making one checks and normalises every field (``ValueError`` naming the parameter
     and its range); ``validate`` makes one from a dict of some of them.
     """
@@ -113,12 +116,20 @@ class Params:
         put("a_au", b.a)
         put("band_n", check_real("band_n", self.band_n, 0.0, lo_open=True))
         for name in ("rate_rad_per_day", "confirm_margin_n", "low_end_max_n"):
-            put(name, check_real(name, getattr(self, name), 0.0))
+            if not (name == "low_end_max_n" and self.low_end_max_n == "auto"):
+                put(name, check_real(name, getattr(self, name), 0.0))
         put("classify_theta_concentration", check_real(
             "classify_theta_concentration", self.classify_theta_concentration, 0.0, 1.0))
+        # on the body the mode grids were measured on, the ranges lie inside its grid;
+        # another body's grid is derived from it (maps.grid.grid_for), which takes
+        # integrations: its ranges are checked against its table when walked, and "auto"
+        # derives them from the body (``resolved``)
         grid = TABLE_GRIDS[self.mode]
+        lim = ((grid.omega_min, grid.omega_max) if b.key() == MEASURED["body"]
+               else (-1e5, 1e5))
         for name in ("omega0_range", "fidelity_range"):
-            put(name, _check_range(name, getattr(self, name), grid.omega_min, grid.omega_max))
+            if getattr(self, name) != "auto":
+                put(name, _check_range(name, getattr(self, name), *lim))
         put("convergence_levels", _check_levels(self.convergence_levels))
         put("map_kinds", tuple(check_names("map_kinds", self.map_kinds, OTHER_MAPS)))
         sq = self.stickiness_quiets
@@ -134,6 +145,22 @@ class Params:
     def body(self):
         """The body of these parameters (``body.Body``)."""
         return body_from_params(dataclasses.asdict(self))
+
+    def resolved(self) -> "Params":
+        """These parameters with every ``"auto"`` range derived from the body's one-orbit
+        scan (``maps.grid.spin_range``; integrations): ``omega0_range`` the sea's
+        starts (``maps.grid.sea_starts``), ``fidelity_range`` the sea, [sea_min,
+        sea_max], ``low_end_max_n`` 0.0923 of the sea's top (2006 HY51's 100 n of its
+        1083.7 n; units of n)."""
+        changes = {}
+        if self.low_end_max_n == "auto":
+            changes["low_end_max_n"] = round(0.0923 * spin_range(self.body()).sea_max, 1)
+        if self.omega0_range == "auto":
+            changes["omega0_range"] = tuple(sea_starts(self.body()))
+        if self.fidelity_range == "auto":
+            r = spin_range(self.body())
+            changes["fidelity_range"] = (r.sea_min, r.sea_max)
+        return dataclasses.replace(self, **changes) if changes else self
 
     def detector(self) -> fastmap.CaptureDetector:
         """The capture detector of these parameters (band, rate, quiet orbits)."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,7 +18,8 @@ from ...maps import bspline, diagnostics
 from ...run import store
 
 __all__ = ["FIDELITY_SEED", "HIGH_N", "AREA_SEED", "AREA_POINTS", "AREA_RANGE",
-           "AREA_RANGE_BULK", "load_table", "fidelity", "area_error", "impulse_surface"]
+           "AREA_RANGE_BULK", "Ranges", "ranges", "load_table", "fidelity", "area_error",
+           "impulse_surface"]
 
 #: Points of the fidelity test (in its memo key: changing it is a new experiment).
 FIDELITY_SEED = 12345
@@ -31,8 +33,39 @@ AREA_RANGE = (950.0, 1090.0)
 AREA_RANGE_BULK = (16.0, 470.0)
 
 
+@dataclass(frozen=True)
+class Ranges:
+    """The spins (units of n) of a body's fidelity and area tests: ``high_n`` (the
+    high-spin part of the fidelity test), ``area`` (the area test at high spin, above
+    the seam, where the maps capture) and ``area_bulk`` (the chaotic bulk)."""
+
+    high_n: float
+    area: tuple
+    area_bulk: tuple
+
+
+def ranges(body):
+    """The test ranges of a body: ``HIGH_N``, ``AREA_RANGE``, ``AREA_RANGE_BULK`` for
+    2006 HY51 (the body ``maps.grid.MEASURED`` names); for any other, moved to its sea
+    as 2006 HY51's sit in its own: ``high_n`` at its area-preserving map's seam
+    (``maps.symplectic.seam_for``), ``area`` from 0.877 to 1.006 of the sea's top
+    (``maps.grid.spin_range``; 950 and 1090 n of 1083.7 n), above the seam; the bulk
+    from 16 n to the grid's bulk edge (``maps.grid.derive_grid``: 470 n at w_p)."""
+    from ...maps.grid import MEASURED, derive_grid, spin_range
+    from ...maps.symplectic import seam_for
+    if body.key() == MEASURED["body"]:
+        return Ranges(HIGH_N, AREA_RANGE, AREA_RANGE_BULK)
+    seam = seam_for(body)
+    top = spin_range(body).sea_max
+    g = derive_grid(body, "ci")
+    lo = max(seam + 1.0, round(0.877 * top, 1))
+    hi = max(lo + 10.0, min(round(1.006 * top, 1), g.omega_max - 10.0))
+    bulk_hi = max(b.omega_hi for b in g.bands if b.omega_lo <= 16.0 < b.omega_hi)
+    return Ranges(seam, (lo, hi), (16.0, float(bulk_hi)))
+
+
 def load_table(body, mode, run):
-    """The mode's table (``maps.grid.GRIDS[mode]``), from the cache or built.
+    """The mode's table of the body (``maps.grid.grid_for``), from the cache or built.
 
     Returns
     -------
@@ -56,17 +89,19 @@ def fidelity(table, p, run):
     """
     key = dict(kind="fidelity", table=table.key(), n=p.fidelity_points,
                range=p.fidelity_range, seed=FIDELITY_SEED)
-    high = max(HIGH_N, p.fidelity_range[0])     # a function of the range: not in the key
+    # a function of the body and the range: not in the key
+    high = max(ranges(p.body()).high_n, p.fidelity_range[0])
     return store.memo(run.cache, "captures-fidelity", key,
                       lambda: diagnostics.fidelity(table, p.fidelity_points,
                                                    tuple(p.fidelity_range), high=high,
                                                    seed=FIDELITY_SEED, n_workers=run.n_workers))
 
 
-def area_error(m, omega_range=AREA_RANGE, phi_margin=0.0):
+def area_error(m, omega_range, phi_margin=0.0):
     """``maps.diagnostics.area_error`` of the fast map ``m`` at the section's
     ``AREA_POINTS`` points drawn from ``AREA_SEED``: (RMS, mean) of det J − 1
-    (dimensionless) over ``omega_range`` (n) × [0, π)."""
+    (dimensionless) over ``omega_range`` (n) × [0, π) (``ranges(body).area`` or
+    ``.area_bulk``)."""
     return diagnostics.area_error(m, omega_range, AREA_POINTS, AREA_SEED, phi_margin)
 
 

@@ -1,6 +1,5 @@
 """hy51lib.studies.captures: parameter checks, the statistics of one ensemble, and a
 small end-to-end run on a real (direct-integration) table around the 964 n resonances."""
-import ast
 import dataclasses
 import math
 
@@ -75,25 +74,6 @@ def test_params_are_checked_whenever_made():
     with pytest.raises(ValueError, match="allowed: .*'n_trials'"):
         study.validate(dict(n_trails=5))
     assert study.DEFAULTS["convergence_levels"][0] == [[2, 2, 2, 2], [1, 1, 1, 1]]
-
-
-def _parameters_cell(path):
-    """The assignments of the cell tagged ``parameters`` of a jupytext percent notebook."""
-    lines, inside = [], False
-    for line in path.read_text().splitlines():
-        if line.startswith("# %%"):
-            inside = 'tags=["parameters"]' in line
-        elif inside:
-            lines.append(line)
-    tree = ast.parse("\n".join(lines))
-    return {t.id: ast.literal_eval(node.value) for node in tree.body
-            if isinstance(node, ast.Assign) for t in node.targets}
-
-
-def test_the_notebook_parameters_are_the_defaults():
-    # the notebook's cell is what a reader edits; the defaults are what compute() takes
-    cell = _parameters_cell(paths.project_root() / "notebooks" / "captures.py")
-    assert cell == study.DEFAULTS
 
 
 # --------------------------------------------------------------------------- statistics

@@ -277,3 +277,30 @@ def test_code_line_counter(tmp_path):
     p.write_text("# %% [markdown]\n# text\nx = 1\n# %% tags=[\"parameters\"]\nn = 5\n"
                  "# %%\n# comment\n\nx = 1\ny = 2\n# %%\nz = 3\n")
     assert _code_lines(p) == 3
+
+
+@pytest.mark.notebook
+def test_another_body_end_to_end_in_ci_mode():
+    # 3200 Phaethon through the pipeline: the sections that apply to it, in folders of
+    # its own, on a table and starts derived from it; the paper's CI results untouched.
+    from hy51lib.maps import grid
+    from hy51lib.run import outputs
+    paper_ci = {p: p.stat().st_mtime_ns for p in (ROOT / "results" / "ci").glob("*.json")}
+    assert pipeline.main(["run", "--mode", "ci", "--body", "phaethon"]) == 0
+    assert paper_ci == {p: p.stat().st_mtime_ns for p in paper_ci}
+    sea = grid.spin_range(outputs.bodies(ROOT)["phaethon"]["body"])
+    docs = {s: json.loads((ROOT / "results" / "phaethon" / "ci" / f"{s}.json").read_text())
+            for s in ("captures", "ground_truth", "explore")}
+    for s, doc in docs.items():
+        assert doc["body"]["name"] == "3200 Phaethon" and doc["body"]["e"] == 0.89, s
+    cap = docs["captures"]
+    lo, hi = cap["_meta"]["parameters"]["omega0_range"]
+    assert lo == 0.0 and sea.sea_max * 0.8 < hi < sea.sea_max       # starts in its sea
+    bands = cap["_meta"]["parameters"]["table_grid"]["bands"]
+    assert bands[0][0] <= sea.omega_min and bands[-1][1] >= sea.omega_max
+    # the walks stay between the invariant curves above and below the sea, inside the table
+    assert cap["fraction_left_table"] == 0.0 and cap["omega_max_n"] < bands[-1][1]
+    assert "published" not in cap and "symplectic" in cap
+    assert docs["ground_truth"]["omega0_range_n"] == [lo, hi]
+    figs = list((ROOT / "results" / "phaethon" / "ci" / "figures").glob("captures-*.png"))
+    assert figs

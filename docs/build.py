@@ -1,8 +1,10 @@
 """Build the hy51lib book: ``python docs/build.py`` (what ``make html`` runs).
 
 1. Stages the committed, executed notebooks ``results/paper/notebooks/*.ipynb`` as
-   ``docs/sections/*.ipynb`` (never executed; only the tqdm progress widgets, which need
-   JavaScript from a CDN, are flattened to the final text they showed).
+   ``docs/sections/*.ipynb``, and those of the other bodies,
+   ``results/<body>/paper/notebooks/*.ipynb``, as ``docs/bodies/<body>/*.ipynb`` (never
+   executed; only the tqdm progress widgets, which need JavaScript from a CDN, are
+   flattened to the final text they showed).
 2. Writes ``docs/sections/index.md`` (the sections in the paper's order) and
    ``docs/_generated/glance.md`` (status counts per section, read from
    ``REPRODUCTION.md``), both ignored by git.
@@ -38,7 +40,8 @@ WARNINGS = BUILD / "sphinx-warnings.txt"
 ORDER = ["captures", "island964", "chain", "sigma_e", "switching", "jumping", "euler3d",
          "atlas"]
 # Files that exist in docs/ only after staging (written by this script, ignored by git).
-GENERATED = {"sections/index.md", "_generated/glance.md", "_generated/more-figures.md"}
+GENERATED = {"sections/index.md", "_generated/glance.md", "_generated/more-figures.md",
+             "bodies/index.md"}
 
 
 def staged_source(rel: str) -> pathlib.Path | None:
@@ -48,6 +51,11 @@ def staged_source(rel: str) -> pathlib.Path | None:
         return ROOT / "REPRODUCTION.md" if rel.endswith("glance.md") else DOCS / "build.py"
     if rel.startswith("sections/") and rel.endswith(".ipynb") and rel.count("/") == 1:
         return NOTEBOOKS / rel.removeprefix("sections/")
+    if rel.startswith("bodies/") and rel.endswith(".ipynb") and rel.count("/") == 2:
+        _, body, name = rel.split("/")
+        return ROOT / "results" / body / "paper" / "notebooks" / name
+    if rel.startswith("bodies/") and rel.endswith("/index.md") and rel.count("/") == 2:
+        return DOCS / "build.py"
     return None
 
 
@@ -112,6 +120,59 @@ committed them (`results/paper/notebooks/`), rendered without running them again
 ```
 """)
     return names
+
+
+def stage_bodies() -> list[str]:
+    """The other bodies' executed notebooks as ``docs/bodies/<body>/``, one page per body
+    (its name and source from ``reference/bodies.yaml``), and ``docs/bodies/index.md``."""
+    import yaml
+    known = yaml.safe_load((ROOT / "reference" / "bodies.yaml").read_text())["bodies"]
+    bodies = sorted(p.parent.parent.name for p in (ROOT / "results").glob("*/paper/notebooks")
+                    if p.parent.parent.name in known and any(p.glob("*.ipynb")))
+    target = DOCS / "bodies"
+    for stale in target.glob("*/"):
+        if stale.name not in bodies:
+            shutil.rmtree(stale)
+    for b in bodies:
+        src = ROOT / "results" / b / "paper" / "notebooks"
+        names = sorted(p.stem for p in src.glob("*.ipynb") if not p.name.startswith("."))
+        names = [n for n in ORDER if n in names] + [n for n in names if n not in ORDER]
+        for stale in (target / b).glob("*.ipynb"):
+            if stale.stem not in names:
+                stale.unlink()
+        for name in names:
+            stage_notebook(src / f"{name}.ipynb", target / b / f"{name}.ipynb")
+        e = known[b]
+        shape = (f"σ = {e['sigma']}" if "sigma" in e else f"moments {e['moments']}")
+        write_if_changed(target / b / "index.md", f"""# {e['name']}
+
+e = {e['e']}, P = {e['period_days']} d, {shape}, a = {e['a_au']} au.
+{" ".join(e['source'].split())}
+
+The sections that apply to this body (`make figures BODY={b}`), executed and committed
+(`results/{b}/paper/notebooks/`); the others are about 2006 HY51's own resonances.
+
+```{{toctree}}
+:maxdepth: 1
+
+{chr(10).join(names)}
+```
+""")
+    entries = "\n".join(f"{b}/index" for b in bodies)
+    write_if_changed(target / "index.md", f"""# Other bodies
+
+The paper's method on other high-eccentricity bodies of `reference/bodies.yaml`: the
+table, the starts and the area-preserving map's seam derived from each body's own
+one-orbit kicks (`hy51lib.maps.grid`, see the physics note), the sections that apply to
+it run by `make figures BODY=<key>`.  Nothing here is compared with the paper.
+
+```{{toctree}}
+:maxdepth: 2
+
+{entries or "(none yet)"}
+```
+""")
+    return bodies
 
 
 def _tables(markdown: str) -> list[list[list[str]]]:
@@ -207,6 +268,7 @@ def main(argv: list[str] | None = None) -> int:
         shutil.rmtree(BUILD, ignore_errors=True)
         shutil.rmtree(DOCS / "api" / "generated", ignore_errors=True)
     names = stage_sections()
+    bodies = stage_bodies()
     write_glance()
     write_more_figures(names)
     BUILD.mkdir(exist_ok=True)
@@ -215,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
     proc = subprocess.run(cmd, cwd=ROOT)
     own, api = classify_warnings(WARNINGS.read_text(encoding="utf-8")
                                  if WARNINGS.exists() else "")
-    print(f"build.py: {len(names)} section pages; sphinx warnings: {len(own) + len(api)} "
+    print(f"build.py: {len(names)} section pages, {len(bodies)} other bodies; sphinx warnings: {len(own) + len(api)} "
           f"({len(own)} from the book's pages, {len(api)} from the API pages); "
           f"log: {WARNINGS.relative_to(ROOT)}")
     if proc.returncode != 0:

@@ -41,6 +41,7 @@ REQUIRED = {
                  "stickiness_exponent_ci", "stickiness", "refinement", "refinement_converged"],
     "explore": ["label", "kind", "commensurability", "omega_spread_n"],
     "ground_truth": ["zero", "sea", "body"],
+    "eccentricity": ["rows", "n_walks", "n_orbits", "body"],
 }
 
 
@@ -132,9 +133,29 @@ def _ground_truth(doc):
     assert s["n_walks"] == p["sea_walks"] and doc["body"]["e"] == p["e"]
 
 
+def _eccentricity(doc):
+    p = doc["_meta"]["parameters"]
+    rows = doc["rows"]
+    assert [r["e"] for r in rows] == p["e_values"] and doc["n_walks"] == p["n_walks"]
+    for r in rows:
+        lo, hi = r["table_range_n"]
+        # the walks start in the sea and stay in their table; the sea's top lies inside it
+        # (2006 HY51's measured grid ends at -30 or -100 n, above its retrograde sea,
+        # which walks from prograde starts do not reach: ground_truth)
+        assert r["sea_scan_n"][0] < 0 < r["sea_scan_n"][1] <= hi
+        assert r["starts_n"][0] == 0.0 and r["starts_n"][1] < r["sea_scan_n"][1]
+        assert lo <= r["omega_min_n"] <= r["omega_max_n"] <= hi and r["left_table"] == 0
+        fr = [q["fraction_declared"] for q in r["per_quiet"]]
+        assert fr == sorted(fr, reverse=True)         # a longer threshold declares less
+    # a more eccentric orbit kicks harder: the sea reaches higher spins
+    tops = [r["sea_scan_n"][1] for r in sorted(rows, key=lambda r: r["e"])]
+    assert tops == sorted(tops)
+
+
 CHECKS = {"switching": _switching, "jumping": _jumping, "island964": _island964,
           "chain": _chain, "atlas": _atlas, "sigma_e": _sigma_e, "euler3d": _euler3d,
-          "captures": _captures, "explore": _explore, "ground_truth": _ground_truth}
+          "captures": _captures, "explore": _explore, "ground_truth": _ground_truth,
+          "eccentricity": _eccentricity}
 
 
 # ------------------------------------------------------------------------------ tests
@@ -248,7 +269,7 @@ def test_notebook_runs_in_ci_mode(section):
 BAD = {"switching": ("n_orbits", 2.5), "jumping": ("n_orbits", -5), "island964": ("n_trials", -5),
        "chain": ("n_orbits", "many"), "atlas": ("scan_step", 0.0), "sigma_e": ("n_sigma", 1.5),
        "euler3d": ("n_orbits", 0.5), "captures": ("n_trials", -5), "explore": ("sigma", 1.5),
-       "ground_truth": ("zero_range", [5.0, -5.0])}
+       "ground_truth": ("zero_range", [5.0, -5.0]), "eccentricity": ("e_values", [0.2])}
 
 
 @pytest.mark.notebook

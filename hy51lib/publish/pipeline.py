@@ -52,7 +52,7 @@ __all__ = ["SECTIONS", "NOTEBOOKS", "available_sections", "ci_parameters", "para
 
 #: The paper's sections, in the order their notebooks run.
 SECTIONS = ("switching", "jumping", "island964", "chain", "atlas", "sigma_e", "euler3d", "captures",
-            "ground_truth")
+            "ground_truth", "eccentricity")
 #: Every notebook the pipeline runs: the sections, then the explorer for readers.
 NOTEBOOKS = SECTIONS + ("explore",)
 
@@ -124,6 +124,8 @@ PAPER_BODY_ONLY = {
     "euler3d": "it follows 2006 HY51's 964:1 resonance in 3D",
     "sigma_e": "it maps where 2006 HY51's 964:1 resonance exists (the start 964 n, the grid "
                "e = 0.95-0.99)",
+    "eccentricity": "it varies 2006 HY51's eccentricity (give another body's period and "
+                    "sigma to it by hand, -p)",
 }
 #: What a run of another body injects into a section besides the body: its ranges
 #: derived from the body (``maps.grid.sea_starts`` and ``spin_range``), not 2006 HY51's

@@ -55,7 +55,8 @@ def sticky_task(task):
                            n_decades=n_decades)
     return {"hist": q.hist, "open_run": q.open_run, "declared": q.declared,
             "declared_onset": q.declared_onset, "left": q.left, "n_orbits": q.n_orbits,
-            "left_table": q.reason == "left_table", "omega": q.omega}
+            "left_table": q.reason == "left_table", "omega": q.omega,
+            "omega_min": q.omega_min, "omega_max": q.omega_max}
 
 
 def survival(hist, open_runs, per_decade):

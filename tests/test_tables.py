@@ -300,3 +300,21 @@ def test_a_body_gets_the_measured_grid_or_one_derived_from_it():
         grid.spin_range(ph, tol_n=0.0)
     with pytest.raises(ValueError, match="mode"):
         grid.grid_for(ph, "fast")
+
+
+def test_a_derived_grid_survives_the_convergence_studys_subsampling():
+    # the moved bands' lengths are whole multiples of 4 steps: subsampled by the
+    # convergence study's levels the bands keep their ends (and so their overlaps)
+    from hy51lib.body import Body
+    from hy51lib.maps import grid
+    from hy51lib.publish import pipeline
+    from hy51lib.studies import captures
+    levels = {"paper": captures.DEFAULTS["convergence_levels"],
+              "ci": pipeline.ci_parameters("captures")["convergence_levels"]}
+    for body in (Body(e=0.89, period=523.5, sigma=0.1), HY51.replace(e=0.9)):
+        for mode in ("paper", "ci"):
+            g = grid.derive_grid(body, mode)
+            for ko, kp in levels[mode]:
+                s = g.subsample(ko, kp)
+                assert [(b.omega_lo, b.omega_hi) for b in s.bands] == \
+                    [(b.omega_lo, b.omega_hi) for b in g.bands]

@@ -328,6 +328,15 @@ def _round_out(x, step, up):
     return (math.ceil(x / step) if up else math.floor(x / step)) * step
 
 
+def _whole(lo, hi, step, move_lo):
+    """(lo, hi) with (hi − lo) / step a multiple of 4, the end ``move_lo`` says moved
+    outward: every subsampled grid of the convergence study (factors 2 and 4, as on
+    2006 HY51's paper grid) then keeps the band's ends, and so its overlaps."""
+    n = round((hi - lo) / step)
+    extra = (-n) % 4
+    return (lo - extra * step, hi) if move_lo else (lo, hi + extra * step)
+
+
 def derive_grid(body, mode):
     """A grid for a body the mode grids were not measured on: the mode grid's bands and
     resolutions (``GRIDS[mode]``), their edges moved to the body.
@@ -361,19 +370,20 @@ def derive_grid(body, mode):
     lo, hi = r.omega_min, r.omega_max
     bands = []
     if lo < slow.omega_lo - 8 * retro.step:
-        bands.append(Band(_round_out(lo, retro.step, False), retro.omega_hi, retro.step,
-                          retro.n_phi))
+        a, b = _whole(_round_out(lo, retro.step, False), retro.omega_hi, retro.step, True)
+        bands.append(Band(a, b, retro.step, retro.n_phi))
     top_slow = slow.omega_hi
     bands.append(Band(slow.omega_lo, top_slow, slow.step, slow.n_phi))
     if hi > top_slow:
         b_hi = min(edge, _round_out(hi, bulk.step, True))
         b_hi = max(b_hi, bulk.omega_lo + 8 * bulk.step + (top_slow - bulk.omega_lo))
-        bands.append(Band(bulk.omega_lo, _round_out(b_hi, bulk.step, True), bulk.step,
-                          bulk.n_phi))
+        a, b = _whole(bulk.omega_lo, _round_out(b_hi, bulk.step, True), bulk.step, False)
+        bands.append(Band(a, b, bulk.step, bulk.n_phi))
         if hi > bands[-1].omega_hi:
             h_lo = _round_out(bands[-1].omega_hi - 8 * high.step - 12.0, high.step, False)
             h_hi = max(_round_out(hi, high.step, True), h_lo + 8 * high.step)
-            bands.append(Band(h_lo, h_hi, high.step, high.n_phi))
+            a, b = _whole(h_lo, h_hi, high.step, False)
+            bands.append(Band(a, b, high.step, high.n_phi))
     return GridSpec(tuple(bands), ref.rtol, ref.atol)
 
 

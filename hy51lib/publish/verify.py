@@ -104,6 +104,14 @@ RULES = (
     + [Rule("ground_truth", "*.walks_*", STATISTICAL, trials="{parent}n_walks")]
     + [Rule("ground_truth", k, SAMPLE) for k in (
         "*.omega_*", "*.retrograde_fraction", "*.zero_crossings*", "*.declared_*")]
+    # ---- the eccentricity study's walks (chaotic); its scans and islands are direct
+    # integrations (deterministic)
+    + [Rule("eccentricity", "rows.#.exponent", STATISTICAL)]
+    + [Rule("eccentricity", "rows.#.per_quiet.#.fraction_declared", STATISTICAL,
+            trials="n_walks")]
+    + [Rule("eccentricity", k, SAMPLE) for k in (
+        "rows.#.omega_*", "rows.#.left_table", "rows.#.runs", "rows.#.fit_span",
+        "rows.#.per_quiet.#.fraction_left_again")]
     + [Rule("*", "*", DETERMINISTIC)]
 )
 

@@ -86,7 +86,7 @@ low_end_max_n = 100.0           # a captured state below this spin is a low-end 
 low_end_runs = 4                # direct integrations of the slow end (§3b) ...
 low_end_orbits = 20_000         # ... of this many orbits each
 classify_theta_concentration = 0.5  # classifier: least R of θ_ap mod π (0.5: libration <~ 0.6 rad)
-fidelity_points = 500           # random off-grid points (and as many again above 800 n)
+fidelity_points = 500           # random off-grid points (and as many again at high spin)
 fidelity_range = [15.0, 1090.0] # the walked range of the fidelity test (n)
 convergence_trials = 128        # trials per coarser grid of the convergence study
 convergence_max_orbits = 50_000_000  # orbits per trial there (the main ensemble, cut here, is the reference)
@@ -188,18 +188,21 @@ plt.show()
 
 # %% [markdown]
 # ### Fidelity: the interpolated dω against fresh direct integrations
-# `fidelity_points` random points uniform over the walked range and as many above
-# 800 n; requirements: RMS ≤ 1e-4 n above 800 n, and RMS ≤ 1e-3 × RMS(dω) overall.
+# `fidelity_points` random points uniform over the walked range and as many at high spin
+# (above 800 n for 2006 HY51; for another body above its area-preserving map's seam,
+# `studies.captures.table.ranges`); requirements: RMS ≤ 1e-4 n there, and RMS ≤ 1e-3 ×
+# RMS(dω) overall.
 
 # %%
-fid, fs = res["fidelity"], res["fidelity_stats"]
+fid, fs, RG = res["fidelity"], res["fidelity_stats"], res["ranges"]
 print(", ".join(f"{k} {v:.3g}" for k, v in fs.items()))
 fig, ax = plt.subplots(figsize=(7, 3.4))
 ax.semilogy(fid["omega"], np.abs(fid["dw_table"] - fid["dw_direct"]) + 1e-16, ".", ms=3, label="random off-grid point")
-ax.hlines(1e-4, 800.0, fid["omega"].max(), color="0.5", ls="--", lw=0.8, label="requirement above 800 n (1e-4 n)")
+ax.hlines(1e-4, RG.high_n, fid["omega"].max(), color="0.5", ls="--", lw=0.8,
+          label=f"requirement above {RG.high_n:g} n (1e-4 n)")
 ax.set(xlabel=r"$\omega_{\rm ap}$ (n)", ylabel=r"|table − direct| of $d\omega$ (n)",
        title=f"RMS {fs['rms_n']:.2g} n overall ({fs['relative_rms']:.1e} of RMS dω), "
-             f"{fs['rms_high_n']:.2g} n above 800 n")
+             f"{fs['rms_high_n']:.2g} n above {RG.high_n:g} n")
 ax.legend(fontsize=7)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "fidelity", mode, body=params)
@@ -330,7 +333,8 @@ plt.show()
 # Coarser tables are made by subsampling the nodes of this one (no new integration):
 # `(k_omega, k_phi)` per band.  Each is checked against the same direct integrations as
 # the fidelity test, for its area-preservation error at high spin (RMS of det J − 1 of
-# the one-orbit map at random points in 950–1090 n; the exact map has det J = 1), and
+# the one-orbit map at random points near the top of the sea, 950–1090 n for 2006 HY51;
+# the exact map has det J = 1), and
 # walked with the first `convergence_trials` trials (the same seeds, hence the same
 # initial states) for `convergence_max_orbits` orbits.  The reference row is the main
 # ensemble cut at `convergence_max_orbits` (a capture completed by then is exactly what
@@ -348,7 +352,7 @@ print(report.text_table(dict(zip(names, rows)), cols))
 # ## 6. Three maps, and the equation of motion as the arbiter
 # The same protocol (seeds, detector, census) on two more maps: the area-preserving map
 # of `hy51lib.symplectic` (a generating function fitted to this table's samples; det J
-# = 1 to round-off above 800 n, the plain table below) and the authors' own map
+# = 1 to round-off above its seam, 800 n for 2006 HY51, the plain table below) and the authors' own map
 # (`hy51lib.published`: their 10001 × 151 grid and FITPACK bicubic, not periodic in φ).
 # Then the decisive test, reachability: in the exact dynamics the chaotic sea and the
 # island interiors are disjoint invariant sets, so a genuine capture is a sticky
@@ -424,7 +428,7 @@ if S is not None:
 # interpolant), ours with every other ω node, ours, and ours with twice the ω nodes
 # (only the new rows integrated); φ is not refined, since halving its nodes barely moves
 # the area error (§5).  On each grid both maps: the B-spline table and the
-# area-preserving map fitted to that grid's samples (det J = 1 above 800 n, the plain
+# area-preserving map fitted to that grid's samples (det J = 1 above its seam, the plain
 # table below, so its bulk area error is the table's).  Bars: 95 % bootstrap intervals
 # over the trials.
 
@@ -443,9 +447,10 @@ for ax, (x, y) in zip(axes, (("rms_high_n", "fraction_captured"), ("area_error_r
         ax.errorbar(r[x], r[y], yerr=[[r[y] - lo], [hi - r[y]]], fmt=MK[r["grid"]], color=COL[r["kind"]], capsize=2)
     ax.set_xscale("log")
     ax.set(ylabel=f"{y.replace('_', ' ')} of {RF[0]['n_trials']} trials\nby {RF[0]['cut_orbits']:.0e} orbits")
-axes[0].set_xlabel(r"RMS error of $d\omega$ above 800 n (n)")
+axes[0].set_xlabel(rf"RMS error of $d\omega$ above {RG.high_n:g} n (n)")
 for ax in axes[1:]:
-    ax.set_xlabel(r"area error at 950–1090 n, RMS of det $J$ − 1 (dimensionless)")
+    ax.set_xlabel(rf"area error at {RG.area[0]:g}–{RG.area[1]:g} n, RMS of det $J$ − 1 "
+                  "(dimensionless)")
 handles = [matplotlib.lines.Line2D([], [], marker=m, ls="", color="0.3", label=study.LABELS[g]) for g, m in MK.items()]
 handles += [matplotlib.lines.Line2D([], [], color=c, label=f"{k} map") for k, c in (("B-spline", "tab:blue"), ("area-preserving", "tab:red"))]
 axes[0].legend(handles=handles, fontsize=7)

@@ -60,6 +60,27 @@ def _slow_end(gt, pub):
     not excluded yet)."""
 
 
+def _second_body(root):
+    """The §2 verdict on another body of ``reference/bodies.yaml`` (3200 Phaethon), when
+    its captures and ground truth have run in paper mode."""
+    cap = load_results("captures", "paper", root, output="phaethon")
+    gt = load_results("ground_truth", "paper", root, output="phaethon")
+    if cap is None or gt is None or "symplectic" not in cap:
+        return ""
+    arb, sym, st = cap["ode_arbiter"], cap["symplectic"], cap["stickiness"]
+    z = gt["zero"]
+    lo, hi = cap["stickiness_exponent_ci"]
+    return f"""
+  - **The same verdict on a second body**: on {cap['body']['name']} (e = {cap['body']['e']:g},
+    σ = {cap['body']['sigma']:g} assumed; its table, starts and seam derived from its own kicks; {cap['n_trials']} walks
+    of {_e(cap['max_orbits'])} orbits, `results/phaethon/paper/`) the B-spline map captures {_pct(cap['fraction_captured'])}
+    of its walks and {arb['bspline']['regular']} of {arb['bspline']['n']} captures examined are regular under the ODE
+    (map-made), while the area-preserving map's {_pct(sym['fraction_captured'])} are sticky episodes: {arb['symplectic']['regular']} of
+    {arb['symplectic']['n']} regular, quiet runs surviving as t^−{cap['stickiness_exponent']:.2f} ({lo:.2f}–{hi:.2f}).  The ODE's own
+    walks from its slow end keep to their side of ω = 0 (prograde down to
+    {z['prograde_omega_min_n']:+.2f} n, retrograde up to {z['retrograde_omega_max_n']:+.2f} n) and reach {z['omega_max_n']:.0f} n."""
+
+
 def render(root=None):
     """The glance's text (between the markers), from the results of ``root``."""
     root = Path(root) if root is not None else project_root()
@@ -116,7 +137,7 @@ def render(root=None):
   - **Open at low spin**: below 800 n the area-preserving map is the plain B-spline
     table, and that is where most of the published map's captures stall, so there the
     control is no control.  The half-orbit map (`kind="halforbit"`) is area-preserving at
-    every spin (|det J − 1| ≤ 1e-12); the protocol has not been walked on it yet.{_slow_end(R['ground_truth'], pub)}
+    every spin (|det J − 1| ≤ 1e-12); the protocol has not been walked on it yet.{_slow_end(R['ground_truth'], pub)}{_second_body(root)}
   What dominates the captures section: its stages took {_hours(sum(cs.values()))} of compute on a shared
   2-core 2.0 GHz Xeon (`compute_seconds` in `results/paper/captures.json`): the ODE arbiter
   of the area-preserving captures {_hours(cs['arbiter_symplectic'])} and of the B-spline ones {_hours(cs['arbiter_bspline'])}, the

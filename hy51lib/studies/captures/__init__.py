@@ -47,7 +47,7 @@ from .grids import LABELS, convergence_statistics, convergence_study, converged,
     refinement, walked_key
 from .params import DEFAULTS, OTHER_MAPS, Params, Run, validate
 from .stats import bootstrap, cut, quantile, quantile_ci, statistics
-from .table import fidelity, impulse_surface, load_table
+from .table import fidelity, impulse_surface, load_table, ranges
 from .walks import KINDS, census, confirm_by_ode, example_walk, kinds_of, low_end, onsets, \
     pack, permanence, regular_states, run_walks, walker_ns_per_orbit
 
@@ -96,7 +96,8 @@ def compute(params, *, table=None, maps=None) -> dict:
         ``regular_order`` (q of each regular state), ``low_end`` (the direct
         integrations of the slow end), ``confirm``, ``escape``, ``example``
         (``walks.example_walk``), ``convergence`` (rows), ``convergence_trials``,
-        ``maps`` (``compare.other_maps``), ``arbiter`` (``compare.ode_arbiter``),
+        ``maps`` (``compare.other_maps``), ``ranges`` (``table.ranges``: the spins of
+        the fidelity and area tests), ``arbiter`` (``compare.ode_arbiter``),
         ``stickiness`` (``compare.sticky``, or None), ``refinement`` (rows).
     """
     p = validate(params).resolved()      # "auto" ranges derived from the body
@@ -149,6 +150,7 @@ def compute(params, *, table=None, maps=None) -> dict:
                            "table_grid": table.spec.key(), "integrator": INTEGRATOR_VERSION},
             "table": table, "table_seconds": table_seconds, "table_info": info,
             "detector_rate_n": p.detector().rate_n(body), "fidelity": fid,
+            "ranges": ranges(body),
             "fidelity_stats": fid_stats, "impulse": impulse_surface(table), "walks": ens,
             "census": rows, "kinds": kinds_of(rows), "onset": onset, "regular_onset": reg_on,
             "regular_states": states, "regular_order": order, "low_end": low,

@@ -8,7 +8,7 @@ A map kind supplies a scalar one-orbit step on the walkers' variables (φ, w), w
 (``args``: the map's arrays and numbers, as one tuple; ``status``: 0, the detector's
 ``REASON_LEFT_TABLE`` when the image lies outside the map, or a failure code >=
 ``detector.FIRST_FAILURE`` of the map's own when the step has no image), and
-optionally
+optionally::
 
     prefetch(args, phi, w)  -> None    ask for the memory the step from (φ, w) reads
     seed(args, phi, w)      -> float   a first pass over all lanes before the steps

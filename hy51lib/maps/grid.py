@@ -305,8 +305,8 @@ def spin_range(body, tol_n=RANGE_TOL_N, edge_n=SEA_EDGE_N, *, ratio=1.15, n_phi=
     SpinRange
         For 2006 HY51 (σ = 0.2): table −712.5 … 1648.1 n, sea −267.9 … 1083.7 n
         in 856 orbits; at e = 0.98 sea −712.5 … 2179.6 n; 3200 Phaethon (σ = 0.1
-        assumed) sea −9.4 … 115.8 n (``tests/test_tables.py::
-        test_the_spin_range_of_known_bodies``).
+        assumed) sea −9.4 … 115.8 n (checked by
+        ``test_the_spin_range_of_known_bodies`` in ``tests/test_tables.py``).
 
     Raises
     ------

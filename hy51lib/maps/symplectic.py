@@ -117,12 +117,13 @@ SEAM_KICK_N = 1.4
 
 
 def seam_for(body):
-    """The seam of a body's area-preserving map (units of n): ``SEAM_N`` for the body it
-    was measured on (``grid.MEASURED``); for any other, the lowest spin of its one-orbit
-    scan (``grid.spin_range``) above which every scanned spin's largest kick is at most
-    ``SEAM_KICK_N`` (2006 HY51's criterion), rounded up to 1 n.  For 3200 Phaethon
-    (σ = 0.1) 68 n; at e = 0.98, 1650 n (``tests/test_symplectic.py::
-    test_the_seam_of_a_body``)."""
+    """The seam of a body's area-preserving map (units of n).
+
+    ``SEAM_N`` for the body it was measured on (``grid.MEASURED``); for any other, the
+    lowest spin of its one-orbit scan (``grid.spin_range``) above which every scanned
+    spin's largest kick is at most ``SEAM_KICK_N`` (2006 HY51's criterion), rounded up to
+    1 n.  For 3200 Phaethon (σ = 0.1) 68 n; at e = 0.98, 1650 n (checked by
+    ``test_the_seam_of_a_body`` in ``tests/test_symplectic.py``)."""
     from .grid import MEASURED, spin_range
     if body.key() == MEASURED["body"]:
         return SEAM_N

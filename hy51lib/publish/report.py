@@ -28,9 +28,10 @@ def reference_rows(root=None):
 
 
 def of_the_papers_body(doc):
-    """Whether a results document is of one of the paper's bodies (``run.outputs.
-    is_paper_body``).  A document that records no body was written when every section
-    was of 2006 HY51: it is."""
+    """Whether a results document is of one of the paper's bodies.
+
+    By ``run.outputs.is_paper_body``; a document that records no body was written when
+    every section was of 2006 HY51: it is."""
     rec = recorded_body(doc)
     return rec is None or is_paper_body(rec)
 

@@ -318,3 +318,19 @@ def test_a_derived_grid_survives_the_convergence_studys_subsampling():
                 s = g.subsample(ko, kp)
                 assert [(b.omega_lo, b.omega_hi) for b in s.bands] == \
                     [(b.omega_lo, b.omega_hi) for b in g.bands]
+
+
+def test_a_reloaded_table_is_the_built_one_body_included(tmp_path):
+    # the file keeps every field of the body (a, name too): read back with bspline._read,
+    # the table equals the one written, with the same body, not merely the same key
+    from hy51lib.body import Body
+    body = Body(e=0.95, period=800.0, sigma=0.15, a=1.7, name="a test body")
+    spec = GridSpec((Band(100.0, 104.0, 0.5, 8),), rtol=1e-10, atol=1e-10)
+    t = bspline.build(spec, body, n_workers=1, progress=False)
+    f = tmp_path / "t.npz"
+    bspline._write(t, f)
+    u, key = bspline._read(f)
+    assert u.body == body and u.body.name == body.name and u.body.a == 1.7
+    assert key == bspline._table_key(spec, body)
+    assert all(np.array_equal(a, c) and np.array_equal(b, d)
+               for (a, b), (c, d) in zip(t.values, u.values))

@@ -60,6 +60,22 @@ def _slow_end(gt, pub):
     not excluded yet)."""
 
 
+def _sea(gt, cap):
+    """The ground truth's walks from the paper's starts, when they have run."""
+    if gt is None or gt.get("sea") is None:
+        return ""
+    s = gt["sea"]
+    lo, hi = gt["_meta"]["parameters"]["omega0_range"]
+    per = s["orbits"] // s["n_walks"]
+    dec = ", ".join(f"{_pct(f)} with {_e(q)}" for q, f in zip(s["quiets"], s["declared_fraction"]))
+    return f"""
+    From the paper's starts ({lo:g} … {hi:g} n), {s['n_walks']} walks of the equation of motion of {_e(per)}
+    orbits each reach {s['omega_max_n']:.1f} n and never go below {s['omega_min_n']:+.4f} n; the paper's detector run
+    along them declares captured, by quiet runs of that many orbits: {dec}.  A quarter
+    of the maps' walks are captured only after {_e(cap['bspline']['capture_orbits_q25'])} (B-spline) and {_e(cap['published']['capture_orbits_q25'])}
+    orbits (published): these walks are too short to meet the maps' captures yet."""
+
+
 def _second_body(root):
     """The §2 verdict on another body of ``reference/bodies.yaml`` (3200 Phaethon), when
     its captures and ground truth have run in paper mode."""
@@ -137,7 +153,7 @@ def render(root=None):
   - **Open at low spin**: below 800 n the area-preserving map is the plain B-spline
     table, and that is where most of the published map's captures stall, so there the
     control is no control.  The half-orbit map (`kind="halforbit"`) is area-preserving at
-    every spin (|det J − 1| ≤ 1e-12); the protocol has not been walked on it yet.{_slow_end(R['ground_truth'], pub)}{_second_body(root)}
+    every spin (|det J − 1| ≤ 1e-12); the protocol has not been walked on it yet.{_slow_end(R['ground_truth'], pub)}{_sea(R['ground_truth'], cap)}{_second_body(root)}
   What dominates the captures section: its stages took {_hours(sum(cs.values()))} of compute on a shared
   2-core 2.0 GHz Xeon (`compute_seconds` in `results/paper/captures.json`): the ODE arbiter
   of the area-preserving captures {_hours(cs['arbiter_symplectic'])} and of the B-spline ones {_hours(cs['arbiter_bspline'])}, the

@@ -198,8 +198,7 @@ fid, fs, RG = res["fidelity"], res["fidelity_stats"], res["ranges"]
 print(", ".join(f"{k} {v:.3g}" for k, v in fs.items()))
 fig, ax = plt.subplots(figsize=(7, 3.4))
 ax.semilogy(fid["omega"], np.abs(fid["dw_table"] - fid["dw_direct"]) + 1e-16, ".", ms=3, label="random off-grid point")
-ax.hlines(1e-4, RG.high_n, fid["omega"].max(), color="0.5", ls="--", lw=0.8,
-          label=f"requirement above {RG.high_n:g} n (1e-4 n)")
+ax.hlines(1e-4, RG.high_n, fid["omega"].max(), color="0.5", ls="--", lw=0.8, label=f"requirement above {RG.high_n:g} n (1e-4 n)")
 ax.set(xlabel=r"$\omega_{\rm ap}$ (n)", ylabel=r"|table − direct| of $d\omega$ (n)",
        title=f"RMS {fs['rms_n']:.2g} n overall ({fs['relative_rms']:.1e} of RMS dω), "
              f"{fs['rms_high_n']:.2g} n above {RG.high_n:g} n")
@@ -449,8 +448,7 @@ for ax, (x, y) in zip(axes, (("rms_high_n", "fraction_captured"), ("area_error_r
     ax.set(ylabel=f"{y.replace('_', ' ')} of {RF[0]['n_trials']} trials\nby {RF[0]['cut_orbits']:.0e} orbits")
 axes[0].set_xlabel(rf"RMS error of $d\omega$ above {RG.high_n:g} n (n)")
 for ax in axes[1:]:
-    ax.set_xlabel(rf"area error at {RG.area[0]:g}–{RG.area[1]:g} n, RMS of det $J$ − 1 "
-                  "(dimensionless)")
+    ax.set_xlabel(rf"area error at {RG.area[0]:g}–{RG.area[1]:g} n, RMS of det $J$ − 1 (dimensionless)")
 handles = [matplotlib.lines.Line2D([], [], marker=m, ls="", color="0.3", label=study.LABELS[g]) for g, m in MK.items()]
 handles += [matplotlib.lines.Line2D([], [], color=c, label=f"{k} map") for k, c in (("B-spline", "tab:blue"), ("area-preserving", "tab:red"))]
 axes[0].legend(handles=handles, fontsize=7)

@@ -377,11 +377,11 @@ def main(argv=None):
         extras = {s: dict(extra) for s in sections}
         if args.body is not None:
             sections, given, skipped = body_sections(args.body, sections, root, args.mode)
-            for s in sections:
-                both = sorted(set(given[s]) & set(extra))
-                if both:
-                    raise ValueError(f"--body {args.body} gives {both}: do not set them "
-                                     f"with -p")
+            # the body is the body: its parameters are not set by hand; the derived
+            # ranges are defaults that -p may override
+            both = sorted(set(bodies(root)[args.body]["params"]) & set(extra))
+            if both:
+                raise ValueError(f"--body {args.body} gives {both}: do not set them with -p")
             extras = {s: {**given[s], **extra} for s in sections}
             for s, why in skipped.items():
                 print(f"[{args.mode}] {s}: skipped for {args.body}: {why}")

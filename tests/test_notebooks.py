@@ -307,7 +307,13 @@ def test_another_body_end_to_end_in_ci_mode():
     from hy51lib.maps import grid
     from hy51lib.run import outputs
     paper_ci = {p: p.stat().st_mtime_ns for p in (ROOT / "results" / "ci").glob("*.json")}
-    assert pipeline.main(["run", "--mode", "ci", "--body", "phaethon"]) == 0
+    # the captures on fewer and shorter walks than CI's own (this test's time)
+    short = ["-p", "n_trials=16", "-p", "max_orbits=2000000", "-p", "continue_orbits=200000",
+             "-p", "convergence_max_orbits=2000000", "-p", "symplectic_max_orbits=2000000",
+             "-p", "stickiness_orbits=1000000", "-p", "refinement_max_orbits=1000000"]
+    assert pipeline.main(["run", "--mode", "ci", "--body", "phaethon", "captures", *short]) == 0
+    assert pipeline.main(["run", "--mode", "ci", "--body", "phaethon", "ground_truth",
+                          "explore"]) == 0
     assert paper_ci == {p: p.stat().st_mtime_ns for p in paper_ci}
     sea = grid.spin_range(outputs.bodies(ROOT)["phaethon"]["body"])
     docs = {s: json.loads((ROOT / "results" / "phaethon" / "ci" / f"{s}.json").read_text())

@@ -1,7 +1,6 @@
 """The notebooks: each section has one, each runs in CI mode and finds the paper's science,
 each is thin (narrative, parameters, one call into its study, plots), and each rejects a
 bad parameter before it computes or writes anything."""
-import ast
 import importlib
 import json
 import math
@@ -172,25 +171,12 @@ def test_every_section_has_a_notebook_a_study_and_checks():
         assert s in REQUIRED and s in CHECKS, s
 
 
-def _parameters_cell(path):
-    """The values the cell tagged ``parameters`` of a jupytext percent notebook assigns."""
-    lines, inside = [], False
-    for line in path.read_text().splitlines():
-        if line.startswith("# %%"):
-            inside = 'tags=["parameters"]' in line
-        elif inside:
-            lines.append(line)
-    tree = ast.parse("\n".join(lines))
-    return {t.id: ast.literal_eval(node.value) for node in tree.body
-            if isinstance(node, ast.Assign) for t in node.targets}
-
-
 @pytest.mark.parametrize("section", pipeline.NOTEBOOKS)
 def test_the_parameters_cell_is_the_studys_defaults(section):
     # The cell is what a reader edits and what -p overrides; DEFAULTS is what compute()
     # takes: the same names and the same values, the body's among them.
     study = importlib.import_module(f"hy51lib.studies.{section}")
-    cell = _parameters_cell(NOTEBOOK_DIR / f"{section}.py")
+    cell = pipeline.notebook_parameters(section)
     assert cell == study.DEFAULTS
     assert set(pipeline.parameter_names(section)) == set(study.DEFAULTS)
     assert {"name", "e", "period_days", "a_au"} <= set(cell)
@@ -241,7 +227,7 @@ def test_notebook_runs_in_ci_mode(section):
     missing = [k for k in REQUIRED[section] + ["body"] if k not in doc]
     assert not missing, f"{section}.json lacks {missing}"
     # the result records the body it was computed for: the notebook's
-    cell = _parameters_cell(NOTEBOOK_DIR / f"{section}.py")
+    cell = pipeline.notebook_parameters(section)
     assert doc["body"]["name"] == cell["name"] and doc["body"]["e"] == cell["e"]
     assert doc["body"]["period"] == cell["period_days"]
     figs = list((ROOT / "results" / "ci" / "figures").glob(f"{section}-*.png"))

@@ -328,6 +328,11 @@ def _round_out(x, step, up):
     return (math.ceil(x / step) if up else math.floor(x / step)) * step
 
 
+def _synchronous_spin(e):
+    """The perihelion-synchronous spin √(1 + e) / (1 − e)^{3/2} (units of n)."""
+    return math.sqrt(1 + e) / (1 - e) ** 1.5
+
+
 def _whole(lo, hi, step, move_lo):
     """(lo, hi) with (hi − lo) / step a multiple of 4, the end ``move_lo`` says moved
     outward: every subsampled grid of the convergence study (factors 2 and 4, as on
@@ -364,8 +369,7 @@ def derive_grid(body, mode):
     r = spin_range(body)
     ref = GRIDS[mode]
     retro, slow, bulk, high = ref.bands
-    wp = math.sqrt(1 + body.e) / (1 - body.e) ** 1.5
-    wp_ref = math.sqrt(1 + HY51.e) / (1 - HY51.e) ** 1.5
+    wp, wp_ref = _synchronous_spin(body.e), _synchronous_spin(HY51.e)
     edge = max(bulk.omega_lo + 40 * bulk.step, _round_out(470.0 * wp / wp_ref, high.step, True))
     lo, hi = r.omega_min, r.omega_max
     bands = []

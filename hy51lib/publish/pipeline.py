@@ -71,35 +71,33 @@ def ci_parameters(section, root=None) -> dict:
     return dict((data or {}).get(section, {}) or {})
 
 
-def parameter_names(section, root=None) -> list:
-    """The names the ``parameters`` cell of ``notebooks/<section>.py`` assigns (read from
-    the source, nothing executed)."""
+def _parameters_cell(section, root=None) -> list:
+    """The statements of the ``parameters`` cell of ``notebooks/<section>.py`` (parsed
+    from the source, nothing executed)."""
     import jupytext
     root = Path(root) if root is not None else project_root()
     nb = jupytext.read(root / "notebooks" / f"{section}.py")
     for cell in nb.cells:
         if cell.cell_type == "code" and "parameters" in cell.metadata.get("tags", []):
-            names = []
-            for node in ast.parse(cell.source).body:
-                targets = node.targets if isinstance(node, ast.Assign) else (
-                    [node.target] if isinstance(node, (ast.AnnAssign, ast.AugAssign)) else [])
-                names += [t.id for t in targets if isinstance(t, ast.Name)]
-            return names
+            return ast.parse(cell.source).body
     raise ValueError(f"notebooks/{section}.py has no cell tagged 'parameters'")
+
+
+def parameter_names(section, root=None) -> list:
+    """The names the ``parameters`` cell of ``notebooks/<section>.py`` assigns."""
+    names = []
+    for node in _parameters_cell(section, root):
+        targets = node.targets if isinstance(node, ast.Assign) else (
+            [node.target] if isinstance(node, (ast.AnnAssign, ast.AugAssign)) else [])
+        names += [t.id for t in targets if isinstance(t, ast.Name)]
+    return names
 
 
 def notebook_parameters(section, root=None) -> dict:
     """The values the ``parameters`` cell of ``notebooks/<section>.py`` assigns (literals
-    only, read from the source, nothing executed)."""
-    import jupytext
-    root = Path(root) if root is not None else project_root()
-    nb = jupytext.read(root / "notebooks" / f"{section}.py")
-    for cell in nb.cells:
-        if cell.cell_type == "code" and "parameters" in cell.metadata.get("tags", []):
-            return {t.id: ast.literal_eval(node.value) for node in ast.parse(cell.source).body
-                    if isinstance(node, ast.Assign) for t in node.targets
-                    if isinstance(t, ast.Name)}
-    raise ValueError(f"notebooks/{section}.py has no cell tagged 'parameters'")
+    only)."""
+    return {t.id: ast.literal_eval(node.value) for node in _parameters_cell(section, root)
+            if isinstance(node, ast.Assign) for t in node.targets if isinstance(t, ast.Name)}
 
 
 def output_for(section, params, root=None):
@@ -127,15 +125,19 @@ PAPER_BODY_ONLY = {
     "eccentricity": "it varies 2006 HY51's eccentricity (give another body's period and "
                     "sigma to it by hand, -p)",
 }
+def _without_published(names):
+    """The map kinds or grids of a run without the authors' (``published``)."""
+    return [k for k in names if k != "published"]
+
+
 #: What a run of another body injects into a section besides the body: its ranges
 #: derived from the body (``maps.grid.sea_starts`` and ``spin_range``), not 2006 HY51's
 #: 0-970 n starts, 15-1090 n fidelity test and 100 n low end; and no authors' map (their
 #: grid and FITPACK fit are 2006 HY51's).
 DERIVED = {"ground_truth": {"omega0_range": "auto"},
            "captures": {"omega0_range": "auto", "fidelity_range": "auto",
-                        "low_end_max_n": "auto",
-                        "map_kinds": lambda v: [k for k in v if k != "published"],
-                        "refinement_grids": lambda v: [g for g in v if g != "published"]}}
+                        "low_end_max_n": "auto", "map_kinds": _without_published,
+                        "refinement_grids": _without_published}}
 #: Sections whose body is given by its principal moments (the others by sigma).
 SECTIONS_3D = ("euler3d",)
 

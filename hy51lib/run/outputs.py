@@ -1,8 +1,8 @@
 """Writing a section's outputs: its statistics (``results/<mode>/<section>.json``) and figures.
 
 Folders come from ``run.paths.folders``; JSON values from ``run.store.to_jsonable``.  A
-result of one of the paper's bodies (``paper: true`` in ``reference/bodies.yaml``) goes
-to the mode's folders, a result of any other body to that body's own (``output_of``).
+result of one of the paper's bodies (``body.PAPER_BODIES``) goes to the mode's folders,
+a result of any other body to that body's own (``output_of``).
 """
 from __future__ import annotations
 

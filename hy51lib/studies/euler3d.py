@@ -532,7 +532,7 @@ def compute(params):
         "rtol": rtol,
         "atol": atol,
     }
-    # One row per family for the reproduction table (issue 12 §3): the paper's escape
+    # One row per family for the reproduction table: the paper's escape
     # claim holds for some families and not for others.
     for f in families:
         res[f"escape_{f}_scale"] = summ[f]["escape_scale_factor"]

@@ -51,10 +51,13 @@
 #    then *confirmed* by a direct integration of 200 orbits from it, and the map is
 #    continued from it for `continue_orbits` more orbits to see whether it escapes;
 # 4. Figs. 1 and 2, the impulse surface and the survival curve;
-# 5. the same protocol on two more maps (area-preserving; the authors' own), the
-#    equation of motion as arbiter of their captures, the stickiness of the
+# 5. the same protocol on three more maps (the area-preserving map with its seam, the
+#    authors' own, the half-orbit map that preserves area at every spin), the equation
+#    of motion as arbiter of their captures with the entry test, the stickiness of the
 #    area-preserving map, and a refinement sequence of grids for the B-spline and the
-#    area-preserving maps (§6–8).
+#    area-preserving maps (§6–8);
+# 6. the equation of motion walked with no map at all, from the same starts, beside
+#    every map's walks (§9).
 #
 # A caveat the numbers below bear on: the exact aphelion map of this Hamiltonian
 # problem preserves area in (θ, ω), so a chaotic orbit can stick to an island for a
@@ -96,15 +99,22 @@ convergence_levels = [[[2, 2, 2, 2], [1, 1, 1, 1]],
                       [[2, 2, 2, 2], [2, 2, 2, 2]],
                       [[2, 4, 4, 4], [2, 2, 2, 2]]]
 bootstrap = 2000                # resamples for the 95 % intervals
-map_kinds = ["symplectic", "published"]  # other fast maps walked by the same protocol
+map_kinds = ["symplectic", "published", "halforbit"]  # other fast maps walked by the same protocol
 symplectic_trials = 512         # ... trials on the area-preserving map (hy51lib.symplectic)
 symplectic_max_orbits = 250_000_000  # ... orbits per trial there
 published_trials = 512          # ... trials on the authors' own map (hy51lib.published)
 published_max_orbits = 250_000_000   # ... orbits per trial there
-arbiter_captures = 48           # ODE arbiter: the first captures of each map examined
+halforbit_trials = 512          # ... trials on the half-orbit map (area-preserving at every spin)
+halforbit_max_orbits = 250_000_000   # ... orbits per trial there
+arbiter_captures = 48           # ODE arbiter: captures examined per map, half of them ...
+arbiter_split_n = 200.0         # ... above this spin (n), half below (the first in trial order)
 arbiter_ode_orbits = 10_000     # ... orbits of direct integration forward and backward
 arbiter_gali_orbits = 10_000    # ... orbits of GALI(2) (Taylor tangent kernel)
 arbiter_map_orbits = 1_000_000  # ... orbits of the map from the state moved by 1e-10 n
+entry_gali_orbits = 2000        # entry test: GALI(2) orbits of its bisection (the short indicator)
+ode_walks = 32                  # the equation of motion walked with no map from the first starts ...
+ode_walks_orbits = 625_000      # ... this many orbits each (and every map alike)
+ode_walks_stage = 31_250        # ... checkpointed every this many orbits
 stickiness_trials = 128         # stickiness: the area-preserving map's first walks again ...
 stickiness_orbits = 50_000_000  # ... this long, the detector never stopping them
 stickiness_quiets = [20_000, 200_000, 2_000_000]   # ... detector thresholds compared (orbits)
@@ -140,6 +150,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from hy51lib.publish import report
+from hy51lib.publish import verdict as words
 from hy51lib.run import outputs, paths
 
 SECTION = "captures"
@@ -150,14 +161,22 @@ def show(keys):
     print(report.text_table({"": R}, keys, width=24))
 
 
+def save(fig, name):
+    fig.tight_layout()
+    outputs.savefig(fig, SECTION, name, mode, body=params)
+    plt.show()
+
+
 print(res["table"], f"\ndetector centre rate = {res['detector_rate_n']:.6f} n per orbit")
 
 # %% [markdown]
 # ## The answer, first
-# Written by the study from the numbers of §6 (the three maps and the ODE as arbiter):
+# The verdict is data (`R["verdict"]`: per map its counts, intervals and a label by the
+# rule `R["verdict_rule"]`); `hy51lib.publish.verdict` writes the words from it, the
+# quotable summary first (at most three sentences), then the whole verdict:
 
 # %%
-print(R["verdict"])
+print(words.summary(R) or "(no summary: this run has no walks of the equation of motion)", "\n\n" + words.render(R))
 
 # %% [markdown]
 # ## 1. The table
@@ -182,9 +201,7 @@ for w0, d in imp["profiles"].items():
     axes[1].plot(imp["phi"], d / max(m, 1e-12), label=rf"$\omega_{{\rm ap}}$ = {w0:g} n (max $|d\omega|$ = {m:.3g} n)")
 axes[1].set(xlabel=r"$\varphi$ (rad)", ylabel=r"$d\omega$ / max $|d\omega|$ (dimensionless)")
 axes[1].legend(fontsize=7)
-fig.tight_layout()
-outputs.savefig(fig, SECTION, "impulse", mode, body=params)
-plt.show()
+save(fig, "impulse")
 
 # %% [markdown]
 # ### Fidelity: the interpolated dω against fresh direct integrations
@@ -203,9 +220,7 @@ ax.set(xlabel=r"$\omega_{\rm ap}$ (n)", ylabel=r"|table − direct| of $d\omega$
        title=f"RMS {fs['rms_n']:.2g} n overall ({fs['relative_rms']:.1e} of RMS dω), "
              f"{fs['rms_high_n']:.2g} n above {RG.high_n:g} n")
 ax.legend(fontsize=7)
-fig.tight_layout()
-outputs.savefig(fig, SECTION, "fidelity", mode, body=params)
-plt.show()
+save(fig, "fidelity")
 
 # %% [markdown]
 # ## 2. The ensemble
@@ -263,21 +278,21 @@ show(["fraction_captured", "capture_orbits_q25", "capture_orbits_q25_ci", "captu
       "ode_confirmed_fraction", "escaped_after_capture_fraction"])
 
 # %% [markdown]
-# ### Survival: the fraction of trials not yet captured
+# ### Survival: the trials not yet captured
+# Both curves are fractions of all trials: not yet captured at all, and not yet
+# captured into a regular resonance (trials that end elsewhere never are).
 
 # %%
 onset, reg_on, grid = res["onset"], res["regular_onset"], np.logspace(4, math.log10(max_orbits), 300)
 fig, ax = plt.subplots(figsize=(6.5, 3.8))
-for x, lab in ((onset, f"all trials ({n_trials})"), (reg_on, f"the {reg_on.size} regular resonances")):
-    ax.semilogx(grid, [np.mean(x > g) for g in grid] if x.size else np.nan * grid, label=lab)
+for x, lab in ((onset, "not yet captured"), (reg_on, f"not yet in a regular resonance ({reg_on.size} end in one)")):
+    ax.semilogx(grid, [1 - np.sum(x <= g) / onset.size for g in grid], label=lab)
 for q, ls in ((25, ":"), (50, "-.")):
     if R[f"capture_orbits_q{q}"]:
         ax.axvline(R[f"capture_orbits_q{q}"], color="0.5", lw=0.8, ls=ls, label=f"{q} % of all trials captured")
-ax.set(xlabel="orbit number (capture onset)", ylabel="fraction not captured", ylim=(0, 1.02))
+ax.set(xlabel="orbit number (capture onset)", ylabel=f"fraction of all {onset.size} trials", ylim=(0, 1.02))
 ax.legend(fontsize=8)
-fig.tight_layout()
-outputs.savefig(fig, SECTION, "survival", mode, body=params)
-plt.show()
+save(fig, "survival")
 
 # %% [markdown]
 # ## Fig. 1: one walk, chaotic then captured
@@ -291,8 +306,8 @@ EX = {"bspline": res["example"], **{k: d["example"] for k, d in res["maps"].item
 fig, axes = plt.subplots(2, len(EX), figsize=(5 * len(EX), 6.5), squeeze=False)
 for (kind, ex), (a0, a1) in zip(EX.items(), axes.T):
     a0.plot(ex["k"] / 1e6, ex["omega"], ".", ms=0.5, color="tab:blue", alpha=0.6, label=f"aphelion spin (every {max(1, ex['end'] // 60_000)}th orbit)")
-    a0.set(xlabel=r"orbit number ($10^6$)", title=f"{kind} map, trial {ex['trial']}: captured after {ex['onset']:.3g} orbits\n({ex['label']})"
-           if ex["captured"] else f"{kind} map, trial {ex['trial']}: not captured")
+    a0.set(xlabel=r"orbit number ($10^6$)", title=f"{words.NAMES[kind]}, trial {ex['trial']}: captured after {ex['onset']:.3g} orbits\n({ex['label']})"
+           if ex["captured"] else f"{words.NAMES[kind]}, trial {ex['trial']}: not captured")
     a1.plot(ex["k_zoom"] - ex["onset"], ex["omega_zoom"], ".", ms=1.5, color="tab:blue", label="aphelion spin (every orbit)")
     a1.set(xlabel=f"orbits since the capture onset (orbit {ex['onset']:,})", title="around the capture")
     for ax, x0, loc in zip((a0, a1), (ex["onset"] / 1e6, 0), ("lower right", "upper right")):
@@ -300,9 +315,7 @@ for (kind, ex), (a0, a1) in zip(EX.items(), axes.T):
         ax.set_ylabel(r"$\omega_{\rm ap}$ (n)")
         ax.ticklabel_format(useOffset=False)
         ax.legend(fontsize=7, loc=loc, markerscale=6)
-fig.tight_layout()
-outputs.savefig(fig, SECTION, "fig1", mode, body=params)
-plt.show()
+save(fig, "fig1")
 
 # %% [markdown]
 # ## Fig. 2: end spin states of the regular resonances
@@ -320,12 +333,10 @@ for ax, (kind, d) in zip(axes[0], RS.items()):
                 label=[r"$\kappa$:1 (whole multiple of n)", r"$\kappa$:2 (half-integer)"])
         ax.legend(fontsize=8)
     ax.set(xlabel=r"end state $\langle\omega_{\rm ap}\rangle$ (n)", ylabel="trials",
-           title=f"{kind} map: {reg_states.size} regular resonances of {R[kind]['n_trials']} trials")
+           title=f"{words.NAMES[kind]}: {reg_states.size} regular resonances of {R[kind]['n_trials']} trials")
     ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.ticklabel_format(useOffset=False)
-fig.tight_layout()
-outputs.savefig(fig, SECTION, "fig2", mode, body=params)
-plt.show()
+save(fig, "fig2")
 
 # %% [markdown]
 # ## 5. Coarser grids: grid size against error and capture statistics
@@ -342,10 +353,9 @@ plt.show()
 
 # %%
 rows = res["convergence"]
-names = ["table"] + [f"L{q}" for q in range(1, len(rows))]
 cols = ("n_points", "rms_n", "rms_high_n", "area_error_rms_high", "fraction_captured", "named_fraction", "regular_fraction",
         "low_end_fraction")
-print(report.text_table(dict(zip(names, rows)), cols))
+print(report.text_table(dict(zip(["table"] + [f"L{q}" for q in range(1, len(rows))], rows)), cols))
 
 # %% [markdown]
 # ## 6. Three maps, and the equation of motion as the arbiter
@@ -373,23 +383,24 @@ K = list(R["ode_arbiter"])
 print(report.text_table({k: R[k] for k in K}, ("n_trials", "max_orbits", "fraction_captured", "fraction_captured_by_5e7",
       "capture_orbits_q25", "capture_orbits_q50", "regular_fraction", "low_end_fraction", "escaped_after_capture_fraction",
       "area_error_rms", "area_error_rms_bulk", "ns_per_orbit_core")))
-print(report.text_table(R["ode_arbiter"], ("n", "regular", "leaves_forward", "leaves_backward",
-      "ode_stays", "control_stays", "map_control_stays", "orbits", "gali_orbits")))
+print(report.text_table(R["ode_arbiter"], ("n", "n_high", "n_low", "regular", "regular_both", "regular_gali_only", "regular_frequency_only",
+      "leaves_forward", "leaves_backward", "ode_stays", "control_stays", "map_control_stays", "orbits", "gali_orbits")))
+print(report.text_table({k: a["entry"] for k, a in R["ode_arbiter"].items()}, ("n", "before_onset", "entries", "map_error", "boundary",
+      "map_error_long", "map_error_fraction", "map_error_fraction_long", "dw_median_n", "dw_over_width_median", "onset_dw_median_n")))
+print(report.text_table(R["verdict"], ("n", "regular", "regular_ci", "entry_map_error_fraction", "left_again", "low_end", "label")))
 
 # %%
 fig, axes = plt.subplots(1, len(K), figsize=(4 * len(K), 3.6), squeeze=False)
 for ax, k in zip(axes[0], K):
     d = res["arbiter"][k]["per_capture"]
-    for j, (m, o) in enumerate(zip(d["example_map_omega"][:2], d["example_ode_omega"][:2])):
+    for j, (m, o) in enumerate(zip(d["example_map_omega"], d["example_ode_omega"])):
         c = np.nanmean(m)     # each pair about the map's mean spin, so that two pairs share the axes
         ax.plot(np.arange(m.size) - (m.size - 1), m - c, lw=0.7, label=f"map, trial {d['example_trial'][j]} ({c:.4g} n)")
         ax.plot(np.arange(o.size), o - c, lw=0.7, ls="--", label="ODE from its capture state")
-    ax.set(title=f"{k} map", xlabel="orbits from the capture declaration",
+    ax.set(title=words.NAMES[k], xlabel="orbits from the capture declaration",
            ylabel=r"$\omega_{\rm ap} - \langle\omega_{\rm ap}\rangle_{\rm map}$ (n)")
-    ax.legend(fontsize=6) if d["example_trial"].size else ax.text(0.5, 0.5, "no captures", transform=ax.transAxes)
-fig.tight_layout()
-outputs.savefig(fig, SECTION, "arbiter", mode, body=params)
-plt.show()
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.22)) if d["example_trial"].size else ax.text(0.5, 0.5, "no captures", transform=ax.transAxes)
+save(fig, "arbiter")
 
 # %% [markdown]
 # ## 7. Stickiness of the area-preserving map
@@ -414,9 +425,7 @@ if S is not None:
               f"{S['exponent']:.2f} (95 % interval {S['exponent_ci'][0]:.2f}–{S['exponent_ci'][1]:.2f})")
     ax.set(xlabel="length t of a quiet run (orbits)", ylabel=r"P($\tau \geq t$) (fraction of runs)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    outputs.savefig(fig, SECTION, "stickiness", mode, body=params)
-    plt.show()
+    save(fig, "stickiness")
 
 # %% [markdown]
 # ## 8. Convergence to the exact map: the refinement sequence
@@ -452,9 +461,30 @@ for ax in axes[1:]:
 handles = [matplotlib.lines.Line2D([], [], marker=m, ls="", color="0.3", label=study.LABELS[g]) for g, m in MK.items()]
 handles += [matplotlib.lines.Line2D([], [], color=c, label=f"{k} map") for k, c in (("B-spline", "tab:blue"), ("area-preserving", "tab:red"))]
 axes[0].legend(handles=handles, fontsize=7)
-fig.tight_layout()
-outputs.savefig(fig, SECTION, "refinement", mode, body=params)
-plt.show()
+save(fig, "refinement")
+
+# %% [markdown]
+# ## 9. The equation of motion with no map
+# The first `ode_walks` trials' starts, walked `ode_walks_orbits` orbits each by the
+# equation of motion itself (one direct integration per orbit, the Taylor kernel;
+# checkpointed every `ode_walks_stage` orbits, memoised with the ground-truth section's
+# walks) and by every map alike, the detector running along without stopping them.
+# The survival P(τ ≥ t) of the quiet runs of each (Kaplan–Meier over log bins), each
+# map against the ODE by the log-rank test, and the share of walks the paper's
+# detector declares captured by that horizon.
+
+# %%
+OW = R["ode_walks"]
+if OW:
+    print(report.text_table(OW["survival"], ("runs", "censored", "declared_fraction", "declared_left_fraction", "omega_min_n", "omega_max_n")))
+    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    for k, sv in OW["survival"].items():
+        ax.loglog(sv["t"], sv["s"], drawstyle="steps-post", label=("equation of motion" if k == "ode" else
+                  f"{words.NAMES[k]} (log-rank p = {OW['p_value'][k]:.2g})") + f": {sv['runs']:,} runs")
+    ax.set(xlabel="length t of a quiet run (orbits)", ylabel=r"P($\tau \geq t$) (fraction of runs)",
+           title=f"{OW['n_walks']} walks of {OW['orbits_per_walk']:.3g} orbits from the same starts")
+    ax.legend(fontsize=7)
+    save(fig, "ode_walks")
 
 # %% [markdown]
 # ## Reading the results
@@ -469,9 +499,12 @@ plt.show()
 # * **Capture is not a property of the exact dynamics.**  The aphelion map of the
 #   planar problem preserves area, so a chaotic orbit cannot enter a stability island;
 #   it can stick near one for a long time.  The tabulated map preserves area only to
-#   the accuracy of the table's derivatives (the det J − 1 column of §5).  Captured end
-#   states are genuine resonances (the direct integrations from them stay in them), but
-#   how often and how soon walks reach them depends on the table; §5 measures this.
+#   the accuracy of the table's derivatives (the det J − 1 column of §5).  A captured end
+#   state the ODE calls regular lies on an island no exact trajectory from the chaotic
+#   sea can reach: the map made that capture (the entry test of §6 finds the step in
+#   and measures it against the ODE's own step); one the ODE calls chaotic is a sticky
+#   episode, which leaves again.  The islands are real; reaching them from the sea
+#   takes a dissipative torque (tides, YORP) that the conservative model leaves out.
 # * **Which grid makes the captures.**  §8 walks the same trials on the published nodes
 #   and on ours, coarser, as is and finer, with two interpolants each.  A statistic
 #   that moves beyond its paired interval when the grid is refined has not converged;
@@ -485,6 +518,5 @@ plt.show()
 # ## Results
 
 # %%
-out = outputs.save_results(SECTION, mode, R, res["parameters"])
-print("wrote", paths.relative(out))
+print("wrote", paths.relative(outputs.save_results(SECTION, mode, R, res["parameters"])))
 show(["fraction_captured", "regular_fraction", "stickiness_exponent", "wall_seconds", "compute_seconds_total"])

@@ -51,7 +51,7 @@ zero_stage = 20_000            # ... checkpointed every
 zero_range = [-5.0, 5.0]       # ... started in (n)
 sea_walks = 32                 # walks from the paper's starts ...
 sea_orbits = 625_000
-sea_stage = 62_500
+sea_stage = 31_250            # ... checkpointed every
 rtol = 1e-12                   # the Taylor kernel's tolerance
 n_workers = 0                  # 0: all cores
 

@@ -36,7 +36,8 @@ REQUIRED = {
                  "capture_orbits_q50", "capture_orbits_q90", "regular_fraction",
                  "lowest_regular_state_n", "omega_min_n", "omega_max_n",
                  "ode_confirmed_fraction", "table_rms_error_n", "wall_seconds", "bspline",
-                 "symplectic", "published", "ode_arbiter", "verdict", "stickiness_exponent",
+                 "symplectic", "published", "halforbit", "ode_arbiter", "verdict", "verdict_rule",
+                 "ode_walks", "stickiness_exponent",
                  "stickiness_exponent_ci", "stickiness", "refinement", "refinement_converged"],
     "explore": ["label", "kind", "commensurability", "omega_spread_n"],
     "ground_truth": ["zero", "sea", "body"],
@@ -110,7 +111,17 @@ def _captures(doc):
         assert a["ode_stays"] + a["leaves_forward"] == a["n"] and a["regular"] <= a["n"]
     assert doc["bspline"]["fraction_captured"] == doc["fraction_captured"]
     assert doc["symplectic"]["area_error_rms"] < 1e-6 < doc["bspline"]["area_error_rms"]
-    assert doc["verdict"].endswith(".")
+    # the verdict is data, a label per map by the stated rule; the ODE walked with no map
+    assert set(doc["verdict"]) == set(doc["ode_arbiter"]) and doc["verdict_rule"]
+    assert all(v["label"] in ("map-made", "sticky", "mixed", "undetermined")
+               for v in doc["verdict"].values())
+    ow = doc["ode_walks"]
+    assert set(ow["survival"]) == {"ode", *doc["ode_arbiter"]} and set(ow["p_value"]) == \
+        set(doc["ode_arbiter"])
+    assert ow["total_orbits"] == ow["n_walks"] * ow["orbits_per_walk"]
+    # (det J of a map by central differences of its evaluation: for the half-orbit map
+    # the error of its implicit solves over the step, ~1e-6, not an area change)
+    assert doc["halforbit"]["area_error_rms_bulk"] < 1e-4 < doc["bspline"]["area_error_rms_bulk"]
     # the stickiness walks are the ensemble's own, bit for bit, and a longer quiet
     # threshold never declares more captures
     st = doc["stickiness"]

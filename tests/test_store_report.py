@@ -221,6 +221,26 @@ def test_the_readme_glance_is_the_rendering_of_the_committed_results(tmp_path):
     assert "(999 orbits)" in (tmp_path / "README.md").read_text(encoding="utf-8")
 
 
+def test_the_claims_page_is_the_rendering_of_the_committed_results():
+    """docs/claims.md is what ``make report`` writes from the committed results."""
+    from hy51lib.publish import claims
+    root = paths.project_root()
+    assert (root / "docs" / "claims.md").read_text(encoding="utf-8") == claims.render(root), \
+        "docs/claims.md is stale: run make report"
+
+
+def test_a_claims_status_follows_its_rows():
+    from hy51lib.publish.claims import status
+    rows = {"a.x": "agrees", "a.y": "differs", "a.z": "reported"}
+    assert status({"rows": ["a.x", "a.z"]}, rows) == "holds"
+    assert status({"rows": ["a.x", "a.y"]}, rows) == "fails"
+    assert status({"rows": ["a.x"], "correction": "reads otherwise"}, rows) == "corrected"
+    assert status({"rows": ["a.z"]}, rows) == "not tested"
+    assert status({"rows": ["a.z"], "status": "holds"}, rows) == "holds"
+    with pytest.raises(ValueError, match="rows compare"):
+        status({"rows": ["a.x"], "status": "fails"}, rows)
+
+
 def test_each_body_has_its_own_output_folders(tmp_path):
     from hy51lib import HY51_3D
     (tmp_path / "reference").mkdir()

@@ -16,6 +16,7 @@ from ..run.outputs import load_results
 from ..run.paths import project_root
 from ..run.store import atomic_write_text
 from .report import reference_rows
+from .verdict import NAMES, summary
 
 __all__ = ["render", "write_glance", "START", "END"]
 
@@ -97,6 +98,31 @@ def _second_body(root):
     {z['prograde_omega_min_n']:+.2f} n, retrograde up to {z['retrograde_omega_max_n']:+.2f} n) and reach {z['omega_max_n']:.0f} n."""
 
 
+def _summary(cap):
+    """§2 in at most three sentences (``verdict.summary``), when the results hold the
+    verdict as data."""
+    s = summary(cap)
+    return "" if s is None else f"* **§2 in three sentences**: {s}\n"
+
+
+def _low_spin(cap):
+    """The control at low spin: the half-orbit map's walks, once they have run."""
+    h = cap.get("halforbit")
+    if h is None:
+        return ("**Open at low spin**: below 800 n the area-preserving map is the plain "
+                "B-spline\n    table, and that is where most of the published map's captures "
+                "stall, so there the\n    control is no control.  The half-orbit map "
+                "(`kind=\"halforbit\"`) is area-preserving at\n    every spin (|det J − 1| ≤ "
+                "1e-12); the protocol has not been walked on it yet.")
+    v = cap["verdict"]["halforbit"]
+    return (f"**the {NAMES['halforbit']}** (`kind=\"halforbit\"`, area-preserving at every spin: "
+            f"RMS det J − 1\n    {h['area_error_rms_bulk']:.0e} in the chaotic bulk) declares "
+            f"{_pct(h['fraction_captured'])} of its {h['n_trials']} walks captured by "
+            f"{_e(h['max_orbits'])} orbits, {_pct(h['low_end_fraction'])} of them\n    at the "
+            f"low end; {v['regular']} of the {v['n']} captures examined are regular under the "
+            f"ODE: {v['label']}.")
+
+
 def render(root=None):
     """The glance's text (between the markers), from the results of ``root``."""
     root = Path(root) if root is not None else project_root()
@@ -115,7 +141,7 @@ def render(root=None):
     lo_b, hi_b = (100 * x for x in ref_c["bspline"]["change_ci"])
     lo_s, hi_s = (100 * x for x in ref_c["symplectic"]["change_ci"])
     lowest = atl["lowest_regular_elliptic_sidewise_n"]
-    return f"""* **Reproduces (§3–§5, Figs. 3–8)**: the 964:1 island (centre {isl['center_omega_n']:.4f} n, half-widths
+    return f"""{_summary(cap)}* **Reproduces (§3–§5, Figs. 3–8)**: the 964:1 island (centre {isl['center_omega_n']:.4f} n, half-widths
   {isl['half_width_theta_rad']:.3f} rad and {isl['half_width_omega_n']:.3f} n against the paper's {_paper(ref, 'island964', 'half_width_theta_rad')} rad and {_paper(ref, 'island964', 'half_width_omega_n')} n), the sidewise chain of
   three κ:2 resonances, the σ–e stability boundary just above σ = 0.2, the switching
   resonance at {sw['omega_mean_n']:.2f} n ({sw['commensurability']}) and the jumping resonance ({jum['omega_high_n']:.5f} / {jum['omega_low_n']:.5f} n), the
@@ -150,10 +176,7 @@ def render(root=None):
     On the *published* nodes both our interpolants capture as the published map does
     ({_pct(ref_c['bspline']['published'])} and {_pct(ref_c['symplectic']['published'])} by 5e7, against its {_pct(pub['fraction_captured_by_5e7'])}): the published grid's 0.26 n step
     at the slow end, where dω has structure on 0.1 n scales, makes most of them.
-  - **Open at low spin**: below 800 n the area-preserving map is the plain B-spline
-    table, and that is where most of the published map's captures stall, so there the
-    control is no control.  The half-orbit map (`kind="halforbit"`) is area-preserving at
-    every spin (|det J − 1| ≤ 1e-12); the protocol has not been walked on it yet.{_slow_end(R['ground_truth'], pub)}{_sea(R['ground_truth'], cap)}{_second_body(root)}
+  - {_low_spin(cap)}{_slow_end(R['ground_truth'], pub)}{_sea(R['ground_truth'], cap)}{_second_body(root)}
   What dominates the captures section: its stages took {_hours(sum(cs.values()))} of compute on a shared
   2-core 2.0 GHz Xeon (`compute_seconds` in `results/paper/captures.json`): the ODE arbiter
   of the area-preserving captures {_hours(cs['arbiter_symplectic'])} and of the B-spline ones {_hours(cs['arbiter_bspline'])}, the

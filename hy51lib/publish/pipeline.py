@@ -44,6 +44,7 @@ from pathlib import Path
 from ..run.outputs import bodies, output_of
 from ..run.paths import folders, project_root, relative
 from ..run.store import atomic_write_text
+from .claims import write_claims
 from .glance import write_glance
 from .report import write_reproduction
 
@@ -125,9 +126,10 @@ PAPER_BODY_ONLY = {
     "eccentricity": "it varies 2006 HY51's eccentricity (give another body's period and "
                     "sigma to it by hand, -p)",
 }
-def _without_published(names):
-    """The map kinds or grids of a run without the authors' (``published``)."""
-    return [k for k in names if k != "published"]
+def _without_hy51_maps(names):
+    """The map kinds or grids of a run without the authors' (``published``) and without
+    the half-orbit map (its grids, ``maps.halforbit.GRIDS``, are 2006 HY51's)."""
+    return [k for k in names if k not in ("published", "halforbit")]
 
 
 #: What a run of another body injects into a section besides the body: its ranges
@@ -136,8 +138,8 @@ def _without_published(names):
 #: grid and FITPACK fit are 2006 HY51's).
 DERIVED = {"ground_truth": {"omega0_range": "auto"},
            "captures": {"omega0_range": "auto", "fidelity_range": "auto",
-                        "low_end_max_n": "auto", "map_kinds": _without_published,
-                        "refinement_grids": _without_published}}
+                        "low_end_max_n": "auto", "map_kinds": _without_hy51_maps,
+                        "refinement_grids": _without_hy51_maps}}
 #: Sections whose body is given by its principal moments (the others by sigma).
 SECTIONS_3D = ("euler3d",)
 
@@ -360,13 +362,14 @@ def main(argv=None):
     run.add_argument("--scheduler", metavar="ADDRESS", default=None,
                      help="run every study's parallel work on this Dask scheduler "
                           "(tcp://host:8786; the cache folder must be shared with the workers)")
-    sub.add_parser("report", help="regenerate REPRODUCTION.md and the README's glance from "
-                                  "results/paper")
+    sub.add_parser("report", help="regenerate REPRODUCTION.md, the README's glance and "
+                                  "docs/claims.md from results/paper")
     args = ap.parse_args(argv)
     root = project_root()
     if args.cmd == "report":
         print(write_reproduction(root))
         print(write_glance(root))
+        print(write_claims(root))
         return 0
     sections = args.sections or available_sections(root)
     extra = _parse_kv(args.p)
@@ -405,6 +408,7 @@ def main(argv=None):
     if args.mode == "paper" and (args.body is None or bodies(root)[args.body]["paper"]):
         print(write_reproduction(root))
         print(write_glance(root))
+        print(write_claims(root))
     if failed:
         print(f"failed sections: {failed}", file=sys.stderr)
         return 1

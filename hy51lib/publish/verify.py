@@ -70,10 +70,15 @@ RULES = (
     + [Rule("*", k, TIMING) for k in _T]
     + [Rule("*", "*_ci", INTERVAL), Rule("*", "*_ci.#", INTERVAL)]
     # ---- captures (§2): chaotic ensembles of fast maps and the ODE's verdicts on them
+    + [Rule("captures", "verdict_rule", DETERMINISTIC)]
+    + [Rule("captures", k, STATISTICAL, trials="ode_walks.n_walks") for k in (
+        "ode_walks.survival.*.declared_fraction",)]
+    + [Rule("captures", k, SAMPLE) for k in (
+        "ode_walks.survival.*", "ode_walks.logrank.*", "ode_walks.p_value.*")]
     + [Rule("captures", k, SAMPLE) for k in (
         "end_states.*", "example_*", "*omega_min*", "*omega_max*", "*lowest_regular_*",
         "*highest_regular_*", "*low_end_state_n", "*escaped_after_capture_by_kind*",
-        "orbits_simulated", "*.orbits_simulated", "ode_arbiter.*", "convergence.#.capture_q*",
+        "orbits_simulated", "orbits_simulated_*", "*.orbits_simulated", "ode_arbiter.*", "convergence.#.capture_q*",
         "convergence_fraction_captured_range", "convergence_capture_vs_area_error_spearman",
         "verdict*", "refinement_converged.*.converged", "refinement.#.max_orbits_run",
         "refinement.#.reused", "stickiness.runs", "stickiness.censored_runs",

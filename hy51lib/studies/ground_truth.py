@@ -53,7 +53,7 @@ DEFAULTS = dict(
     zero_range=[-5.0, 5.0],     # ... started uniform in this range (n)
     sea_walks=32,               # walks from the paper's starts ...
     sea_orbits=625_000,         # ... of this many orbits each
-    sea_stage=62_500,
+    sea_stage=31_250,           # ... checkpointed every this many orbits
     rtol=1e-12,                 # the Taylor kernel's tolerance (the paper tables')
     n_workers=0,                # 0: all cores
 )
@@ -254,7 +254,7 @@ def slow_end_verdict(zero, captures):
     out = {"ode_prograde_crosses": ode, "ode_prograde_omega_min_n": zero["prograde_omega_min_n"],
            "margin_n": SIDE_MARGIN_N, "agrees": []}
     if captures is not None:
-        for kind in ("bspline", "symplectic", "published"):
+        for kind in ("bspline", "symplectic", "published", "halforbit"):
             w = (captures.get(kind) or {}).get("omega_min_n")
             if w is None:
                 continue

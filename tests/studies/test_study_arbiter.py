@@ -39,8 +39,16 @@ def test_clopper_pearson_exact_values():
 def test_leave_orbit_and_select():
     assert arbiter.leave_orbit([1.0, 2.0, 5.0, 1.0], 0.0, 3.0) == 2
     assert arbiter.leave_orbit([1.0, 2.0], 0.0, 3.0) == -1
-    w = {"reason": np.array(["max_orbits", "captured", "captured", "left_table", "captured"])}
-    assert list(arbiter.select(w, 2)) == [1, 2]
+    w = {"reason": np.array(["max_orbits", "captured", "captured", "left_table", "captured",
+                             "captured", "captured"]),
+         "omega": np.array([5.0, 900.0, 950.0, 3.0, 12.0, 800.0, 30.0])}
+    # as many high-spin as low-spin captures, the first of each in trial order
+    assert list(arbiter.select(w, 2)) == [1, 4]
+    assert list(arbiter.select(w, 4)) == [1, 2, 4, 6]
+    # a side with fewer captures gives what it has, the other is not filled up
+    assert list(arbiter.select(w, 8)) == [1, 2, 4, 5, 6]
+    assert list(arbiter.select(w, 4, split_n=925.0)) == [1, 2, 4]
+    assert list(arbiter.select(w, 2, split_n=1e4)) == [1]
 
 
 def test_verdicts_on_known_states():
@@ -70,8 +78,9 @@ def test_verdicts_on_known_states():
 
 
 def _toy_case(cache):
-    """A small table, three walks of which two are captured, and the arbiter's
-    arguments for them (short runs, cached in ``cache``)."""
+    """A small table, three walks of which two are captured (both above 200 n:
+    ``n_captures`` 4 examines both), and the arbiter's arguments for them (short runs,
+    cached in ``cache``)."""
     from hy51lib.maps.bspline import Table
     from hy51lib.maps.grid import Band, GridSpec
     m = Table.from_function(GridSpec((Band(950.0, 980.0, 0.5, 8),)),
@@ -81,7 +90,7 @@ def _toy_case(cache):
              "theta0": np.array([0.1, 0.2, 0.3]), "omega0": np.array([964.2, 963.0, 964.0]),
              "capture_orbit": np.array([3, -1, 2]),
              "last_omega": np.tile([963.9, 964.0, 964.1], (3, 1))}
-    kw = dict(n_captures=2, ode_orbits=15, gali_orbits=15, map_orbits=50,
+    kw = dict(n_captures=4, ode_orbits=15, gali_orbits=15, map_orbits=50,
               run=Run(cache, 1))
     return m, walks, kw
 

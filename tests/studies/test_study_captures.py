@@ -1,6 +1,7 @@
 """hy51lib.studies.captures: parameter checks, the statistics of one ensemble, and a
 small end-to-end run on a real (direct-integration) table around the 964 n resonances."""
 import dataclasses
+import re
 import math
 
 import numpy as np
@@ -156,7 +157,8 @@ SMALL = dict(mode="ci", n_trials=10, max_orbits=300_000, omega0_range=[956.0, 97
              arbiter_gali_orbits=100, arbiter_map_orbits=10_000, stickiness_trials=3,
              stickiness_orbits=300_000, stickiness_quiets=[2000, 20_000, 200_000],
              stickiness_fit_range=[10.0, 1e5], refinement_trials=4,
-             refinement_max_orbits=300_000)
+             refinement_max_orbits=300_000, map_kinds=["symplectic", "published"],
+             ode_walks=2, ode_walks_orbits=400, ode_walks_stage=200, entry_gali_orbits=50)
 
 
 @pytest.fixture(scope="module")
@@ -193,8 +195,13 @@ def test_small_run_three_maps_and_the_arbiter(run):
         assert b["fraction_captured"] + b["fraction_left_table"] + b["fraction_max_orbits"] == 1.0
         assert b["fraction_captured_by_5e7"] == b["fraction_captured"]   # runs shorter than 5e7
         a = R["ode_arbiter"][kind]
-        n_cap = round(b["fraction_captured"] * b["n_trials"])
-        assert a["n"] == min(3, n_cap)
+        w = res["walks"] if kind == "bspline" else res["maps"][kind]["walks"]
+        cap = w["omega"][w["reason"] == "captured"]
+        assert round(b["fraction_captured"] * b["n_trials"]) == cap.size
+        # half the examined captures above 200 n, half below, as far as there are some
+        assert a["n"] == min(1, np.sum(cap > 200.0)) + min(2, np.sum(cap <= 200.0))
+        assert (a["n_high"], a["n_low"]) == (min(1, np.sum(cap > 200.0)),
+                                             min(2, np.sum(cap <= 200.0)))
         assert a["ode_stays"] + a["leaves_forward"] == a["n"]
         assert 0 <= a["regular"] <= a["n"] and a["orbits"] == 200
         lo, hi = a["regular_ci"]
@@ -219,7 +226,28 @@ def test_small_run_three_maps_and_the_arbiter(run):
     for j, i in enumerate(cap[:d["trial"].size]):
         if res["kinds"][i] == "regular" and res["confirm"]["confirmed"][j]:
             assert not d["gali_reached"][j] and d["leave_forward"][j] == -1
-    assert isinstance(R["verdict"], str) and "bspline map" in R["verdict"]
+    # the verdict is data: one entry per map, its label by the stated rule
+    assert set(R["verdict"]) == {"bspline", "symplectic", "published"}
+    for kind, v in R["verdict"].items():
+        a = R["ode_arbiter"][kind]
+        assert v["n"] == a["n"] and v["label"] == "undetermined"     # n < MIN_N
+        assert v["regular"] == a.get("regular_both", a["regular"])
+        e = a["entry"]
+        assert e["n"] == int(np.sum(study.arbiter.regular_by_rule(
+            res["arbiter"][kind]["per_capture"])))
+        assert e["entries"] + e["before_onset"] == e["n"]
+        assert e["map_error"] + e["boundary"] == e["entries"]
+        assert e["map_error_long"] >= e["map_error"]     # a longer GALI(2) finds more chaos
+    # the ODE's own walks beside every map's, on the same starts and horizon
+    ow = R["ode_walks"]
+    assert ow["n_walks"] == 2 and ow["total_orbits"] == 800.0
+    assert set(ow["survival"]) == {"ode", "bspline", "symplectic", "published"}
+    assert set(ow["p_value"]) == {"bspline", "symplectic", "published"}
+    assert all(0.0 <= x <= 1.0 for x in ow["p_value"].values())
+    for s in ow["survival"].values():
+        assert s["s"][0] == 1.0 and np.all(np.diff(s["s"]) <= 0)
+    from hy51lib.publish import verdict as words
+    assert "B-spline map" in words.render(R) and words.summary(R) is not None
 
 
 def test_small_run_stickiness(run):
@@ -348,8 +376,9 @@ def test_small_run_refinement(run):
     assert c["bspline"]["change"] == by[("fine", "bspline")]["fraction_captured"] - \
         t["fraction_captured"]
     assert not any(k.startswith("_") for r in rows for k in r)     # no per-trial dumps
-    v = res["results"]["verdict"]
-    assert "refining our grid twice in ω" in v and "on the published nodes" in v
+    from hy51lib.publish import verdict as words
+    v = words.render(res["results"])
+    assert "Refining our grid twice in ω" in v and "On the published nodes" in v
 
 
 def test_a_resumed_ensemble_times_only_the_trials_it_walked(tmp_path, toy_table):
@@ -376,18 +405,48 @@ def test_a_resumed_ensemble_times_only_the_trials_it_walked(tmp_path, toy_table)
     assert study.walker_ns_per_orbit(old) < ns
 
 
-def test_the_verdict_reads_the_numbers_it_is_given():
-    """The verdict is written from its inputs: the share regular under the ODE decides
-    the claim, and the continued walks are quoted only when given."""
-    blocks = {"published": {"fraction_captured": 1.0, "escaped_after_capture_fraction": 0.0078},
-              "symplectic": {"fraction_captured": 0.4, "escaped_after_capture_fraction": 0.9}}
-    arb = {"published": {"n": 48, "regular": 48, "leaves_forward": 0, "orbits": 10_000},
-           "symplectic": {"n": 48, "regular": 5, "leaves_forward": 30, "orbits": 10_000}}
-    v = study.verdict(blocks, arb, continued=10_000_000)
-    assert ("48 of 48 captures of the published map (100 % of its walks captured) are regular "
-            "under the ODE and 0 leave their band within 10000 orbits, and continued on the map "
-            "for 1e+07 orbits 1 % of its captures leave their band: map-made") in v
-    assert ("5 of 48 captures of the symplectic map (40 % of its walks captured) are regular "
-            "under the ODE and 30 leave their band within 10000 orbits, and continued on the "
-            "map for 1e+07 orbits 90 % of its captures leave their band: sticky episodes") in v
-    assert "continued" not in study.verdict(blocks, arb)
+def test_the_verdict_labels_by_its_stated_rule():
+    """The label of a map comes from the interval of its share regular under the ODE:
+    map-made above 1/2, sticky below, mixed across, undetermined with too few
+    captures; the entry test and the continued walks are carried beside it."""
+    from hy51lib.studies.captures import compare
+    blocks = {k: {"fraction_captured": 0.5, "escaped_after_capture_fraction": 0.1,
+                  "low_end_fraction": 0.2} for k in ("a", "b", "c", "d", "e")}
+    arb = {"a": {"n": 48, "regular": 48, "regular_both": 40,
+                 "entry": {"entries": 30, "map_error_fraction": 0.9,
+                           "map_error_fraction_ci": [0.7, 1.0], "map_error_fraction_long": 0.95}},
+           "b": {"n": 48, "regular": 5},
+           "c": {"n": 48, "regular": 24},
+           "d": {"n": compare.MIN_N - 1, "regular": compare.MIN_N - 1},
+           "e": {"n": 0, "regular": 0}}
+    v = compare.verdict(blocks, arb)
+    assert [v[k]["label"] for k in "abcde"] == ["map-made", "sticky", "mixed", "undetermined",
+                                                "undetermined"]
+    assert v["a"]["regular"] == 40 and v["a"]["entry_map_error_fraction"] == 0.9
+    assert v["b"]["entry_map_error_fraction"] is None and v["b"]["left_again"] == 0.1
+    # the boundary of the rule: the interval, not the share, decides
+    assert compare.label(20, [0.51, 0.9]) == "map-made"
+    assert compare.label(20, [0.5, 0.9]) == "mixed"
+    assert compare.label(20, [0.1, 0.49]) == "sticky"
+
+
+def test_the_summary_draws_the_conclusion_only_when_the_numbers_allow():
+    """Three sentences at most; the closing claim only when the ODE's walks keep no
+    capture and every map's label is settled."""
+    from hy51lib.publish import verdict as words
+    ow = {"n_walks": 32, "orbits_per_walk": 6.25e5, "total_orbits": 2e7, "quiet": 200_000,
+          "survival": {"ode": {"declared_fraction": 0.0, "declared_left_fraction": None}}}
+    v = {"bspline": {"label": "map-made"}, "symplectic": {"label": "sticky"}}
+    s = words.summary({"verdict": v, "ode_walks": ow})
+    assert len(re.findall(r"\.(?:\s+[A-Z]|$)", s)) <= 3 and "takes dissipation" in s
+    assert "B-spline map are made by the map" in s and "area-preserving map are sticky" in s
+    v["symplectic"]["label"] = "mixed"
+    s = words.summary({"verdict": v, "ode_walks": ow})
+    assert "dissipation" not in s and "area-preserving map (mixed)" in s
+    v["symplectic"]["label"] = "sticky"
+    ow["survival"]["ode"].update(declared_fraction=0.25, declared_left_fraction=0.5)
+    s = words.summary({"verdict": v, "ode_walks": ow})
+    assert "dissipation" not in s and "25 % of the walks" in s
+    # a results file from before the verdict was data has no summary, and renders as is
+    assert words.summary({"verdict": "old words."}) is None
+    assert words.render({"verdict": "old words."}) == "old words."

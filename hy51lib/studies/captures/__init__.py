@@ -42,7 +42,8 @@ import numpy as np
 from ...core.dop853 import INTEGRATOR_VERSION
 from ...maps import bspline
 from ...run import ensemble, paths
-from .compare import map_block, ode_arbiter, other_maps, sticky, verdict
+from .compare import LABEL_RULE, ground_truth, map_block, ode_arbiter, other_maps, sticky, \
+    verdict
 from .grids import LABELS, convergence_statistics, convergence_study, converged, public, \
     refinement, walked_key
 from .params import DEFAULTS, OTHER_MAPS, Params, Run, validate
@@ -64,8 +65,9 @@ _RECORDED = (
     "convergence_max_orbits", "classify_theta_concentration", "omega0_range", "band_n",
     "rate_rad_per_day", "quiet_orbits", "keep", "confirm_orbits", "low_end_max_n",
     "fidelity_points", "map_kinds", "symplectic_trials", "symplectic_max_orbits",
-    "published_trials", "published_max_orbits", "arbiter_captures", "arbiter_ode_orbits",
-    "arbiter_gali_orbits", "arbiter_map_orbits", "stickiness_trials", "stickiness_orbits",
+    "published_trials", "published_max_orbits", "halforbit_trials", "halforbit_max_orbits", "arbiter_captures", "arbiter_ode_orbits",
+    "arbiter_gali_orbits", "arbiter_map_orbits", "arbiter_split_n", "entry_gali_orbits",
+    "ode_walks", "ode_walks_orbits", "ode_walks_stage", "stickiness_trials", "stickiness_orbits",
     "stickiness_quiets", "stickiness_fit_range", "refinement_grids", "refinement_trials",
     "refinement_max_orbits")
 
@@ -98,7 +100,8 @@ def compute(params, *, table=None, maps=None) -> dict:
         (``walks.example_walk``), ``convergence`` (rows), ``convergence_trials``,
         ``maps`` (``compare.other_maps``), ``ranges`` (``table.ranges``: the spins of
         the fidelity and area tests), ``arbiter`` (``compare.ode_arbiter``),
-        ``stickiness`` (``compare.sticky``, or None), ``refinement`` (rows).
+        ``stickiness`` (``compare.sticky``, or None), ``refinement`` (rows),
+        ``ode_walks`` (``compare.ground_truth``: the ODE's walks beside the maps').
     """
     p = validate(params).resolved()      # "auto" ranges derived from the body
     t_start = time.perf_counter()
@@ -132,8 +135,10 @@ def compute(params, *, table=None, maps=None) -> dict:
     walked.update({walked_key(d["map"]): (d["walks"], p.trials(k)[1]) for k, d in others.items()})
     blocks = {"bspline": map_block(table, ens, rows, p, p.n_trials, p.max_orbits, escape=esc),
               **{k: d["block"] for k, d in others.items()}}
-    arb = ode_arbiter({"bspline": {"map": table, "walks": ens}, **others}, body, p, run)
-    counts = {k: {q: v for q, v in a.items() if q != "per_capture"} for k, a in arb.items()}
+    ensembles = {"bspline": {"map": table, "walks": ens}, **others}
+    arb = ode_arbiter(ensembles, body, p, run)
+    counts = {k: _counts(a) for k, a in arb.items()}
+    truth = ground_truth(ensembles, body, p, run)
     stick = sticky(others, p, run)
     ref_rows, ref_seconds = refinement(
         table, fid, p, run, walked, published=others.get("published", {}).get("map"),
@@ -156,7 +161,16 @@ def compute(params, *, table=None, maps=None) -> dict:
             "regular_states": states, "regular_order": order, "low_end": low,
             "confirm": conf, "escape": esc, "example": ex, "convergence": conv,
             "convergence_trials": min(p.convergence_trials, p.n_trials), "maps": others,
-            "arbiter": arb, "stickiness": stick, "refinement": ref_public}
+            "arbiter": arb, "stickiness": stick, "refinement": ref_public,
+            "ode_walks": truth}
+
+
+def _counts(a):
+    """An arbiter's verdict without its per-capture arrays (its entry test's too)."""
+    out = {q: v for q, v in a.items() if q != "per_capture"}
+    if a.get("entry") is not None:
+        out["entry"] = {q: v for q, v in a["entry"].items() if q != "per_capture"}
+    return out
 
 
 def _insert_after(d, key, extra):
@@ -180,6 +194,9 @@ def _compute_seconds(s):
         out[f"escape_{k}"] = float(d["escape"]["seconds"])
     for k, a in s.arb.items():
         out[f"arbiter_{k}"] = float(a["per_capture"]["seconds"])
+        out[f"entry_{k}"] = float(a["entry"]["per_capture"]["seconds"])
+    if s.truth is not None:
+        out["ode_walks"] = s.truth["task_seconds"]
     if s.stick is not None:
         out["stickiness"] = s.stick["seconds"]
     out["refinement"] = s.ref_seconds
@@ -209,7 +226,9 @@ RESULTS = (
     ("ensemble_seconds", lambda s: float(s.ens["seconds"])),
     ("ns_per_orbit_core", lambda s: walker_ns_per_orbit(s.ens)),
     ("ns_per_orbit_core_wall", lambda s: walker_ns_per_orbit(s.ens, wall=True)),
-    ("orbits_simulated", lambda s: float(int(s.ens["n_orbits"].sum()))),
+    ("orbits_simulated", lambda s: float(int(s.ens["n_orbits"].sum()))),    # the B-spline map's
+    ("orbits_simulated_by_map", lambda s: {k: b["orbits_simulated"] for k, b in s.blocks.items()}),
+    ("orbits_simulated_total", lambda s: float(sum(b["orbits_simulated"] for b in s.blocks.values()))),
     ("example_trial", lambda s: s.ex["trial"]),
     ("example_capture_orbits", lambda s: s.ex["onset"] if s.ex["captured"] else None),
     ("convergence", lambda s: s.conv),
@@ -220,8 +239,9 @@ RESULTS = (
     ("ode_arbiter", lambda s: s.counts),
     ("refinement", lambda s: s.ref_public),
     ("refinement_converged", lambda s: s.refined),
-    ("verdict", lambda s: verdict(s.blocks, s.counts, s.stick, s.p.quiet_orbits, s.refined,
-                                  s.ref_public, continued=s.p.continue_orbits)),
+    ("ode_walks", lambda s: s.truth),
+    ("verdict", lambda s: verdict(s.blocks, s.counts)),
+    ("verdict_rule", lambda s: LABEL_RULE),
     ("*", lambda s: {} if s.stick is None else {
         "stickiness_exponent": s.stick["exponent"],
         "stickiness_exponent_ci": s.stick["exponent_ci"],

@@ -13,8 +13,9 @@ final aphelion state):
 
 * GALI(2) under the ODE (``gali.gali2``, Taylor tangent kernel) for ``gali_orbits``
   orbits: *regular* if it stays above ``threshold``, with the orbits to the threshold and
-  the decay law (``decay_law``: exponential for chaos, ∝ k⁻¹ for a regular orbit of an
-  area-preserving map);
+  the decay law (``decay_law``: exponential for chaos, ∝ k⁻² for a regular orbit of an
+  area-preserving map: a log-log slope of −1.99 to −2.00 over 100–4000 orbits from
+  964.05 and 964.1 n, inside the 964:1 island);
 * the ODE forward for ``ode_orbits`` orbits and backward as many (time reversal:
   (θ, ω) at an aphelion → (−θ, ω), since the equation is invariant under
   (t, θ, ω) → (−t, −θ, ω) with f → −f): the first orbit at which the aphelion spin
@@ -52,11 +53,13 @@ from ...core.dop853 import INTEGRATOR_VERSION
 from ...run import ensemble, paths, store
 from .params import Run
 
-__all__ = ["VERSION", "leave_orbit", "decay_law", "reverse", "gali_task", "band_task", "select",
+__all__ = ["VERSION", "leave_orbit", "decay_law", "reverse", "gali_task", "band_task", "select", "regular_by_rule",
            "onset_states", "map_control", "arbiter", "clopper_pearson"]
 
 #: Bumped whenever a change alters the arbiter's verdicts (part of its cache key).
-VERSION = 2
+VERSION = 3
+#: The spin (units of n) that splits the examined captures into low- and high-spin ones.
+SPLIT_N = 200.0
 
 #: What the verdicts read of each examined capture (with its index: its cache key).
 _INPUTS = ("theta", "omega", "theta0", "omega0", "capture_orbit", "last_omega")
@@ -151,9 +154,18 @@ def band_task(task):
     return out
 
 
-def select(walks, n):
-    """Indices of the first ``n`` captured trials (in trial order: no choice made)."""
-    return np.nonzero(walks["reason"] == "captured")[0][:n]
+def select(walks, n, split_n=SPLIT_N):
+    """The captures examined: as many high-spin as low-spin ones, in trial order.
+
+    The rule: the first ``n // 2`` captured trials (in trial order) whose declared spin
+    is above ``split_n`` (units of n) and the first ``n - n // 2`` at or below it; a
+    side with fewer captures gives all it has, and the other side is not filled up, so
+    the two sides stay as alike in size as the map allows.  Returns the indices sorted
+    (trial order)."""
+    cap = np.nonzero(walks["reason"] == "captured")[0]
+    high = cap[np.asarray(walks["omega"])[cap] > split_n]
+    low = cap[np.asarray(walks["omega"])[cap] <= split_n]
+    return np.sort(np.concatenate([high[:n // 2], low[:n - n // 2]])).astype(np.int64)
 
 
 def onset_states(table, walks, idx):
@@ -189,7 +201,8 @@ def clopper_pearson(k, n, level=0.95):
 
 
 def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits=2000,
-            threshold=1e-10, map_orbits=1_000_000, band_n=2.0, n_examples=3, run=Run()):
+            threshold=1e-10, map_orbits=1_000_000, band_n=2.0, n_examples=3, run=Run(),
+            split_n=SPLIT_N):
     """The ODE's verdict on the first ``n_captures`` captures of an ensemble on ``table``.
 
     Parameters
@@ -200,7 +213,9 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
         ``theta0``, ``omega0``, ``capture_orbit``, ``last_omega``.
     body : Body
     n_captures : int
-        Captures examined (>= 1; all of them where the ensemble has fewer).
+        Captures examined (>= 1): half above ``split_n`` and half below (``select``).
+    split_n : float
+        The spin splitting high-spin from low-spin captures (units of n).
     ode_orbits, gali_orbits : int
         Orbits of the forward / backward runs and of GALI(2) (>= 1).
     threshold : float
@@ -227,7 +242,9 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
         the onset state), ``map_control_stays``; ``orbits``, ``gali_orbits``; fractions'
         intervals ``*_ci``; per capture (arrays in trial order) ``trial``,
         ``gali_count``, ``law``, ``leave_forward``, ``leave_backward``,
-        ``control_leave``; ``examples`` (trial, map's last spins, ODE spins);
+        ``control_leave``, ``ode_omega_min`` / ``ode_omega_max`` (n, the forward run);
+        ``examples`` (trial, map's last spins, ODE spins); ``n_high`` / ``n_low`` and
+        ``regular_high`` / ``regular_low`` (the two sides of ``split_n``);
         ``seconds`` and ``task_seconds`` (both parts; a part migrated from a combined run
         has NaN times, counted in the other's).
     """
@@ -238,10 +255,11 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
     threshold = check_real("threshold", threshold, 0.0, 1.0, lo_open=True, hi_open=True)
     band_n = check_real("band_n", band_n, 0.0, math.inf, lo_open=True)
     fastmap.check_map(table)
-    idx = select(walks, n_captures)
+    split_n = check_real("split_n", split_n, -1e5, 1e5)
+    idx = select(walks, n_captures, split_n)
     # the verdicts depend on the examined captures only (not on the rest of the ensemble);
     # each part is keyed by what it reads (the module notes)
-    common = dict(version=VERSION, map=table.key(), body=body,
+    common = dict(version=VERSION, map=table.key(), body=body, split_n=split_n,
                   captures=store.stable_hash([np.asarray(walks[k])[idx] for k in _INPUTS]),
                   idx=idx)
     key_ode = dict(kind="arbiter-ode", **common, ode_orbits=ode_orbits, map_orbits=map_orbits,
@@ -280,6 +298,8 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
                 "leave_forward": np.array([r["leave_forward"] for r in res], dtype=np.int64),
                 "leave_backward": np.array([r["leave_backward"] for r in res], dtype=np.int64),
                 "control_leave": np.array([r["leave_forward"] for r in ctl], dtype=np.int64),
+                "ode_omega_min": np.array([r["ode_omega_min"] for r in res], dtype=float),
+                "ode_omega_max": np.array([r["ode_omega_max"] for r in res], dtype=float),
                 "rotation_drift": np.array([r["rotation_drift"] for r in res], dtype=float),
                 "frequency_drift": np.array([r["frequency_drift"] for r in res], dtype=float),
                 # 1 regular, 0 not, -1 not tested (a run shorter than 32 orbits)
@@ -329,7 +349,11 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
     if "resumed" in d:
         d["resumed"] = int(d["resumed"])
     n = int(idx.size)
+    high = np.asarray(walks["omega"])[idx] > split_n
     counts = {"n": n, "regular": int(np.sum(~d["gali_reached"])),
+              "n_high": int(high.sum()), "n_low": int((~high).sum()),
+              "regular_high": int(np.sum(~d["gali_reached"] & high)),
+              "regular_low": int(np.sum(~d["gali_reached"] & ~high)),
               "leaves_forward": int(np.sum(d["leave_forward"] >= 0)),
               "leaves_backward": int(np.sum(d["leave_backward"] >= 0)),
               "ode_stays": int(np.sum(d["leave_forward"] < 0)),
@@ -348,5 +372,16 @@ def arbiter(table, walks, body, *, n_captures=48, ode_orbits=10_000, gali_orbits
         if k != "n":
             out[k + "_ci"] = clopper_pearson(v, n)
     out.update({"orbits": ode_orbits, "gali_orbits": gali_orbits, "threshold": threshold,
-                "map_orbits": map_orbits, "per_capture": d})
+                "map_orbits": map_orbits, "split_n": split_n, "per_capture": d})
     return out
+
+
+def regular_by_rule(per_capture):
+    """Per examined capture: regular under the ODE by the rule of ``docs/physics.md``
+    (GALI(2) above its threshold and, where the frequency analysis ran, regular by its
+    drift too)."""
+    reg = ~np.asarray(per_capture["gali_reached"], dtype=bool)
+    rf = per_capture.get("regular_frequency")
+    if rf is not None and np.size(rf) and np.all(np.asarray(rf) >= 0):
+        reg = reg & (np.asarray(rf) == 1)
+    return reg

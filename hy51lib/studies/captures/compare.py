@@ -11,15 +11,18 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ...maps import load as load_map
 from ...maps import symplectic
-from . import arbiter, stickiness
-from .stats import captured_by, statistics
+from . import arbiter, entry, stickiness
+from .stats import captured_by, logrank_binned, statistics
 from .table import area_error, ranges
-from .walks import census, example_walk, onsets, permanence, regular_states, run_walks, \
-    walker_ns_per_orbit
+from .walks import PER_DECADE, census, example_walk, ode_walks, onsets, permanence, \
+    quiet_walks, regular_states, run_walks, walker_ns_per_orbit
 
-__all__ = ["map_block", "other_maps", "ode_arbiter", "sticky", "verdict"]
+__all__ = ["map_block", "other_maps", "ode_arbiter", "ground_truth", "survival_of", "sticky",
+           "verdict", "LABEL_RULE", "MIN_N"]
 
 #: Keys of ``statistics`` left out of a map's block (the per-capture lists).
 _BLOCK_SKIP = ("end_states",)
@@ -109,14 +112,94 @@ def other_maps(table, body, p, run, maps=None):
 
 
 def ode_arbiter(ensembles, body, p, run):
-    """``arbiter.arbiter`` on the captures of every map: ``{kind: verdict}``.
+    """``arbiter.arbiter`` on the captures of every map, and the entry test
+    (``entry.entry``) on those regular under the ODE: ``{kind: verdict}``, the entry
+    test's counts under ``"entry"``.
 
     ``ensembles``: ``{kind: {"map": fast map, "walks": its ensemble}}``."""
-    return {kind: arbiter.arbiter(
-        d["map"], d["walks"], body, n_captures=p.arbiter_captures,
-        ode_orbits=p.arbiter_ode_orbits, gali_orbits=p.arbiter_gali_orbits,
-        map_orbits=p.arbiter_map_orbits, band_n=p.band_n, run=run)
-        for kind, d in ensembles.items()}
+    out = {}
+    for kind, d in ensembles.items():
+        a = arbiter.arbiter(
+            d["map"], d["walks"], body, n_captures=p.arbiter_captures,
+            ode_orbits=p.arbiter_ode_orbits, gali_orbits=p.arbiter_gali_orbits,
+            map_orbits=p.arbiter_map_orbits, band_n=p.band_n, run=run,
+            split_n=p.arbiter_split_n)
+        pc = a["per_capture"]
+        idx = arbiter.select(d["walks"], p.arbiter_captures, p.arbiter_split_n)
+        a["entry"] = entry.entry(
+            d["map"], d["walks"], idx, arbiter.regular_by_rule(pc),
+            pc["ode_omega_max"] - pc["ode_omega_min"], pc["band_lo"], pc["band_hi"], body,
+            gali_orbits=p.entry_gali_orbits, long_orbits=p.arbiter_gali_orbits,
+            ode_orbits=p.arbiter_ode_orbits, threshold=a["threshold"], run=run)
+        out[kind] = a
+    return out
+
+
+def survival_of(q, quiet):
+    """The quiet runs of a set of never-stopped walks (``walks.pack_quiet``): their
+    Kaplan–Meier survival and the walks the detector of threshold ``quiet`` declares
+    captured.
+
+    Returns
+    -------
+    dict
+        ``t`` (orbits, the bins' lower edges) and ``s`` (P(τ >= t)), ``runs`` (completed
+        runs), ``censored`` (runs open at the horizon), ``declared_fraction`` and
+        ``declared_left_fraction`` (of those, the share whose quiet run then ended),
+        ``omega_min_n``, ``omega_max_n``.
+    """
+    t, s = stickiness.survival(q["hist"], q["open_run"], PER_DECADE)
+    j = [int(x) for x in q["quiets"]].index(int(quiet))
+    dec = np.asarray(q["declared"])[:, j] >= 0
+    left = np.asarray(q["left"])[:, j] >= 0
+    keep = s > 0
+    return {"t": [float(x) for x in t[keep]], "s": [float(x) for x in s[keep]],
+            "runs": int(np.asarray(q["hist"]).sum()),
+            "censored": int(np.sum(np.asarray(q["open_run"]) > 0)),
+            "declared_fraction": float(dec.mean()),
+            "declared_left_fraction": float(left[dec].mean()) if dec.any() else None,
+            "omega_min_n": float(np.min(q["omega_min"])),
+            "omega_max_n": float(np.max(q["omega_max"]))}
+
+
+def ground_truth(ensembles, body, p, run):
+    """The equation of motion walked with no map, beside every map, on the same starts.
+
+    The first ``ode_walks`` trials' starts, walked ``ode_walks_orbits`` orbits each and
+    never stopped, by the ODE (``walks.ode_walks``: the Taylor kernel at the mode's
+    table tolerance, checkpointed every ``ode_walks_stage`` orbits; the same memo as
+    the ground-truth section's) and by every map of ``ensembles``
+    (``walks.quiet_walks``), the capture detector run along.  Each map's quiet-run
+    lengths are set against the ODE's by the log-rank test (``stats.logrank_binned``).
+
+    Returns
+    -------
+    dict or None
+        ``n_walks``, ``orbits_per_walk``, ``total_orbits`` (of the ODE), ``quiet``
+        (the detector's threshold), ``survival`` (``{"ode" or kind: survival_of}``),
+        ``p_value`` and ``logrank`` per map, ``task_seconds`` of the ODE walks; None
+        when ``ode_walks`` is 0.
+    """
+    if not p.ode_walks:
+        return None
+    from ...maps.grid import GRIDS
+    q_ode = ode_walks(body, p, run, n_walks=p.ode_walks, n_orbits=p.ode_walks_orbits,
+                      stage=p.ode_walks_stage, rtol=GRIDS[p.mode].rtol)
+    sets = {"ode": q_ode}
+    for kind, d in ensembles.items():
+        sets[kind] = quiet_walks(d["map"], p.ode_walks, p.ode_walks_orbits, p, run,
+                                 name=f"captures-quiet-{kind}")
+    out = {"n_walks": p.ode_walks, "orbits_per_walk": float(p.ode_walks_orbits),
+           "total_orbits": float(np.sum(q_ode["n_orbits"])), "quiet": p.quiet_orbits,
+           "survival": {k: survival_of(q, p.quiet_orbits) for k, q in sets.items()},
+           "logrank": {}, "p_value": {},
+           "task_seconds": float(q_ode["task_seconds"])}
+    for kind in ensembles:
+        lr = logrank_binned(sets[kind]["hist"], sets[kind]["open_run"], q_ode["hist"],
+                            q_ode["open_run"], PER_DECADE)
+        out["logrank"][kind] = lr
+        out["p_value"][kind] = lr["p_value"]
+    return out
 
 
 def sticky(others, p, run):
@@ -133,68 +216,66 @@ def sticky(others, p, run):
         ensemble_quiet=p.quiet_orbits, ensemble_orbits=p.symplectic_max_orbits, run=run)
 
 
-def verdict(blocks, arbiter_counts, stick=None, quiet=None, refined=None, rows=None,
-            continued=None):
-    """The one-sentence answer, written from the numbers (no number is typed in).
+#: Fewer examined captures than this and a map's label is "undetermined".
+MIN_N = 20
+#: The rule of a map's label (``verdict``), as the results file states it.
+LABEL_RULE = (f"undetermined with fewer than {MIN_N} captures examined; else map-made when the "
+              "Clopper-Pearson 95 % interval of the share the ODE calls regular (GALI(2) and "
+              "the frequency drift both) lies above 1/2, sticky when it lies below 1/2, "
+              "mixed when it contains 1/2")
 
-    The claim made depends on the evidence: a map whose captures the ODE finds mostly
-    regular (on invariant curves no trajectory from the chaotic sea can reach) made
-    them; captures the ODE finds chaotic and leaving the band are sticky episodes.
-    ``stick`` (``sticky``'s result) adds the survival exponent of the area-preserving
-    map's quiet runs and whether the walks its detector (threshold ``quiet``) declares
-    captured leave again; ``refined`` (``grids.converged``) and ``rows`` (its rows) how
-    the fraction captured moves from our grid to the grid twice as fine in ω, and what
-    the published nodes do under our interpolants; ``continued`` (orbits) how many of
-    each map's captures leave their band when the map goes on that long (its block's
-    ``escaped_after_capture_fraction``)."""
-    parts = []
+
+def label(n, ci):
+    """A map's label by ``LABEL_RULE`` from its examined captures ``n`` and the interval
+    ``ci`` of the share regular under the ODE."""
+    if n < MIN_N:
+        return "undetermined"
+    if ci[0] > 0.5:
+        return "map-made"
+    if ci[1] < 0.5:
+        return "sticky"
+    return "mixed"
+
+
+def verdict(blocks, arbiter_counts):
+    """The §2 verdict as data: one entry per map, its label from ``LABEL_RULE``.
+
+    Parameters
+    ----------
+    blocks : dict
+        ``{kind: map_block}``.
+    arbiter_counts : dict
+        ``{kind: ode_arbiter's counts}`` (with ``entry``, the entry test's counts, where
+        it ran).
+
+    Returns
+    -------
+    dict
+        ``{kind: {"n", "regular", "regular_fraction", "regular_ci", "n_high", "n_low",
+        "entry_map_error_fraction", "entry_map_error_fraction_ci",
+        "entry_map_error_fraction_long", "entries", "left_again", "low_end",
+        "fraction_captured", "label"}}`` (the label by ``LABEL_RULE``).  ``regular``
+        counts the captures regular by both indicators where the frequency analysis ran
+        (else by GALI(2)); ``left_again`` is the share of the map's captures that leave
+        their band when the map goes on (``escaped_after_capture_fraction``),
+        ``low_end`` the share of its captures below ``low_end_max_n``
+        (``low_end_fraction``).  Prose is rendered from it in ``publish.verdict``.
+    """
+    out = {}
     for kind, a in arbiter_counts.items():
-        n = a["n"]
+        n = int(a["n"])
+        reg = int(a.get("regular_both", a["regular"]))
+        ci = arbiter.clopper_pearson(reg, n)
+        e = a.get("entry") or {}
         b = blocks.get(kind, {})
-        if not n:
-            parts.append(f"the {kind} map captured none of its "
-                         f"{b.get('n_trials', 0)} walks")
-            continue
-        share = a["regular"] / n
-        what = ("map-made (regular under the ODE, unreachable from the chaotic sea)"
-                if share > 0.5 else "sticky episodes of the chaotic sea (chaotic under the ODE)")
-        esc = b.get("escaped_after_capture_fraction")
-        again = ("" if continued is None or esc is None else
-                 f", and continued on the map for {continued:.0e} orbits "
-                 f"{100 * esc:.0f} % of its captures leave their band")
-        parts.append(f"{a['regular']} of {n} captures of the {kind} map "
-                     f"({100 * b.get('fraction_captured', 0):.0f} % of its walks captured) "
-                     f"are regular under the ODE and {a['leaves_forward']} leave their band "
-                     f"within {a['orbits']} orbits{again}: {what}")
-    if stick is not None and math.isfinite(stick["exponent"]):
-        pq = next((x for x in stick["per_quiet"] if x["quiet"] == quiet), None)
-        text = (f"on the area-preserving map quiet runs survive as t^-{stick['exponent']:.2f} "
-                f"(95 % interval {stick['exponent_ci'][0]:.2f}-{stick['exponent_ci'][1]:.2f}, "
-                f"runs of {stick['fit_span'][0]:.2g}-{stick['fit_span'][1]:.2g} orbits)")
-        if pq is not None and pq["fraction_left_again"] is not None:
-            k = round(pq["fraction_declared"] * stick["n_walks"])
-            text += (f", and of its {k} walks declared captured within {stick['orbits']:.0e} "
-                     f"orbits {100 * pq['fraction_left_again']:.0f} % leave the band again")
-        parts.append(text)
-    names = {"bspline": "B-spline", "symplectic": "area-preserving"}
-    by = {(r["grid"], r["kind"]): r for r in rows or ()}
-    cut = next(iter(by.values()))["cut_orbits"] if by else 0.0
-    moves = [f"from {100 * d['table']:.0f} % to {100 * d['fine']:.0f} % on the "
-             f"{names.get(k, k)} map (paired 95 % interval of the change "
-             f"{100 * d['change_ci'][0]:+.0f} to {100 * d['change_ci'][1]:+.0f} points: "
-             f"{'converged' if d['converged'] else 'not converged'})"
-             for k, d in (refined or {}).items() if d.get("converged") is not None]
-    if moves:
-        parts.append(f"refining our grid twice in ω changes the fraction captured by "
-                     f"{cut:.0e} orbits " + " and ".join(moves))
-    pub = [(k, by[("published", k)]) for k in names if ("published", k) in by]
-    if pub:
-        text = "on the published nodes our interpolants capture " + " and ".join(
-            f"{100 * r['fraction_captured']:.0f} % ({names[k]}; "
-            f"{100 * r['low_end_fraction']:.0f} % low-end stalls)" for k, r in pub)
-        ours = [by[("table", k)]["fraction_captured"] for k, _ in pub if ("table", k) in by]
-        if ours and min(r["fraction_captured"] for _, r in pub) > 2 * max(ours):
-            text += (f" against at most {100 * max(ours):.0f} % on ours: the published grid, "
-                     "not its FITPACK interpolant, makes most of the published map's captures")
-        parts.append(text)
-    return "; ".join(parts) + "."
+        out[kind] = {"n": n, "regular": reg, "regular_fraction": reg / n if n else None,
+                     "regular_ci": ci, "n_high": a.get("n_high"), "n_low": a.get("n_low"),
+                     "entries": e.get("entries"),
+                     "entry_map_error_fraction": e.get("map_error_fraction"),
+                     "entry_map_error_fraction_ci": e.get("map_error_fraction_ci"),
+                     "entry_map_error_fraction_long": e.get("map_error_fraction_long"),
+                     "left_again": b.get("escaped_after_capture_fraction"),
+                     "low_end": b.get("low_end_fraction"),
+                     "fraction_captured": b.get("fraction_captured"),
+                     "label": label(n, ci)}
+    return out

@@ -22,7 +22,7 @@ from ...run import paths
 __all__ = ["Params", "Run", "DEFAULTS", "OTHER_MAPS", "GRIDS", "validate"]
 
 #: The fast maps ``map_kinds`` may name (the main ensemble walks the B-spline table).
-OTHER_MAPS = ("symplectic", "published")
+OTHER_MAPS = ("symplectic", "published", "halforbit")
 #: The grids ``refinement_grids`` may name: the authors' nodes, then ours from coarse to
 #: fine (``grids.grid_tables``).
 GRIDS = ("published", "coarse", "table", "fine")
@@ -33,8 +33,10 @@ _LEAST = {"n_trials": 1, "max_orbits": 1, "quiet_orbits": 1, "keep": 4, "group_s
           "low_end_orbits": 1, "fidelity_points": 1, "convergence_trials": 1,
           "convergence_max_orbits": 1, "bootstrap": 1, "n_workers": 0,
           "symplectic_trials": 1, "symplectic_max_orbits": 1, "published_trials": 1,
-          "published_max_orbits": 1, "arbiter_captures": 1, "arbiter_ode_orbits": 1,
-          "arbiter_gali_orbits": 1, "arbiter_map_orbits": 1, "stickiness_trials": 1,
+          "published_max_orbits": 1, "halforbit_trials": 1,
+          "halforbit_max_orbits": 1, "arbiter_captures": 1, "arbiter_ode_orbits": 1,
+          "arbiter_gali_orbits": 1, "arbiter_map_orbits": 1, "entry_gali_orbits": 1,
+          "ode_walks": 0, "ode_walks_orbits": 1, "ode_walks_stage": 1, "stickiness_trials": 1,
           "stickiness_orbits": 1, "refinement_trials": 1, "refinement_max_orbits": 1}
 
 
@@ -82,15 +84,22 @@ class Params:
                                  ((2, 2, 2, 2), (2, 2, 2, 2)),
                                  ((2, 4, 4, 4), (2, 2, 2, 2)))
     bootstrap: int = 2000                 # resamples for the 95 % intervals
-    map_kinds: tuple = ("symplectic", "published")  # other fast maps walked by the same protocol
+    map_kinds: tuple = ("symplectic", "published", "halforbit")  # other maps, the same protocol
     symplectic_trials: int = 512          # ... trials on the area-preserving map
     symplectic_max_orbits: int = 250_000_000  # ... orbits per trial there
     published_trials: int = 512           # ... trials on the authors' published map
     published_max_orbits: int = 250_000_000   # ... orbits per trial there
-    arbiter_captures: int = 48            # ODE arbiter: captures examined per map (the first ones)
+    halforbit_trials: int = 512           # ... trials on the half-orbit map (area-preserving at every spin)
+    halforbit_max_orbits: int = 250_000_000   # ... orbits per trial there
+    arbiter_captures: int = 48            # ODE arbiter: captures examined per map, half of them
+    arbiter_split_n: float = 200.0        # ... above this spin (n), half below (first in trial order)
     arbiter_ode_orbits: int = 10_000      # ... orbits forward and backward from each
     arbiter_gali_orbits: int = 10_000     # ... orbits of GALI(2) from each
     arbiter_map_orbits: int = 1_000_000   # ... orbits of the map control (state moved by 1e-10 n)
+    entry_gali_orbits: int = 2000         # entry test: GALI(2) orbits of its bisection (short)
+    ode_walks: int = 32                   # the ODE walked with no map from the first starts ...
+    ode_walks_orbits: int = 625_000       # ... this many orbits each (and every map alike)
+    ode_walks_stage: int = 31_250         # ... checkpointed every this many orbits
     stickiness_trials: int = 128          # stickiness (area-preserving map): its first walks again,
     stickiness_orbits: int = 50_000_000   # ... this long, the detector never stopping them
     stickiness_quiets: tuple = (20_000, 200_000, 2_000_000)  # ... thresholds compared (orbits)
@@ -115,6 +124,7 @@ class Params:
         put("sigma", b.sigma)
         put("a_au", b.a)
         put("band_n", check_real("band_n", self.band_n, 0.0, lo_open=True))
+        put("arbiter_split_n", check_real("arbiter_split_n", self.arbiter_split_n, -1e5, 1e5))
         for name in ("rate_rad_per_day", "confirm_margin_n", "low_end_max_n"):
             if not (name == "low_end_max_n" and self.low_end_max_n == "auto"):
                 put(name, check_real(name, getattr(self, name), 0.0))

@@ -16,10 +16,11 @@ import math
 
 import numpy as np
 
+from ... import fastmap
 from .walks import KINDS, NAMED, census, kinds_of, onsets
 
 __all__ = ["BOOTSTRAP_SEED", "quantile", "bootstrap", "quantile_ci", "statistics",
-           "captured_by", "cut"]
+           "captured_by", "cut", "logrank_binned"]
 
 #: Seed of the resamples of the bootstrap intervals (changing it is a new experiment).
 BOOTSTRAP_SEED = 1
@@ -200,3 +201,58 @@ def cut(walks, n, orbits, p):
     sub["reason"] = np.where(cap, "captured", "max_orbits")
     kind = kinds_of(census(sub, p.classify_theta_concentration, p.low_end_max_n))
     return {"captured": cap, "onset": on, "kind": kind}
+
+
+def logrank_binned(hist_a, open_a, hist_b, open_b, per_decade):
+    """The log-rank test of two samples of quiet-run lengths, from log-binned counts.
+
+    Parameters
+    ----------
+    hist_a, hist_b : (n_bins,) or (n_walks, n_bins) int
+        Completed runs per bin (``fastmap.QuietRuns.hist``; summed over walks).
+    open_a, open_b : array_like of int
+        The censored runs' lengths (one per walk, 0: none).
+    per_decade : int
+
+    Returns
+    -------
+    dict
+        ``statistic`` (χ² with one degree of freedom), ``p_value``, ``events_a`` /
+        ``events_b`` and ``expected_a`` (under the null of one survival law).
+
+    Notes
+    -----
+    The bins are the event times (ties within a bin, Mantel's variance for ties), and a
+    run censored in a bin is at risk in it, as in ``stickiness.survival``.  The runs of
+    one walk are taken as independent (they are separated by excursions out of the
+    band); where they are not, the p-value is too small.  Tested against
+    ``scipy.stats.logrank`` on unbinned samples whose lengths sit on bin edges
+    (tests/studies/test_study_entry.py).
+    """
+    from scipy.stats import chi2
+
+    def prep(h, c):
+        d = np.asarray(h, dtype=float)
+        d = d.sum(axis=0) if d.ndim == 2 else d
+        cen = np.zeros(d.size)
+        for L in np.asarray(c, dtype=float).ravel():
+            if L >= 1:
+                cen[fastmap.log_bin(L, per_decade, d.size)] += 1
+        at_risk = np.cumsum((d + cen)[::-1])[::-1]
+        return d, at_risk
+
+    da, ra = prep(hist_a, open_a)
+    db, rb = prep(hist_b, open_b)
+    if da.size != db.size:
+        raise ValueError(f"the two histograms have {da.size} and {db.size} bins")
+    d, r = da + db, ra + rb
+    use = r > 0
+    e_a = np.where(use, d * ra / np.where(use, r, 1.0), 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v = np.where(use & (r > 1), d * (ra / r) * (1 - ra / r) * (r - d) / (r - 1), 0.0)
+    var = float(v.sum())
+    o_minus_e = float(da.sum() - e_a.sum())
+    stat = o_minus_e ** 2 / var if var > 0 else 0.0
+    return {"statistic": stat, "p_value": float(chi2.sf(stat, 1)) if var > 0 else 1.0,
+            "events_a": int(da.sum()), "events_b": int(db.sum()),
+            "expected_a": float(e_a.sum())}

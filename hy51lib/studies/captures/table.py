@@ -26,7 +26,8 @@ FIDELITY_SEED = 12345
 #: The "high spin" part of the fidelity test (n), or the whole range when it starts above.
 HIGH_N = 800.0
 #: Points of the area-preservation test: seed, number, and the ω ranges (n) of the high
-#: spins and of the chaotic bulk, where the captures of the maps happen.
+#: spins (above the seam, where the regular captures of the maps lie) and of the
+#: chaotic bulk (below the seam, where the area-preserving map is the plain table).
 AREA_SEED = 3
 AREA_POINTS = 4000
 AREA_RANGE = (950.0, 1090.0)

@@ -1,0 +1,27 @@
+# The paper's claims (Makarov, Goldin & Veras), one per line of the book's page "The
+# paper, claim by claim" (docs/claims.md, written by `make report`: hy51lib.publish.claims).
+# rows: keys "<section>.<key>" of reference/paper_values.yaml whose status decides the
+#   claim (the rule: hy51lib.publish.claims.status);
+# correction: what the computations say instead, where they read the claim otherwise
+#   (the claim is then "corrected" whatever its rows say);
+# status: only for a claim no row compares (holds / fails / not tested), with its
+#   evidence;
+# evidence: notebooks of the book (sections/<name>) that hold the computation.
+claims:
+  - {where: "abstract, §2", claim: "Starting from random initial conditions, 2006 HY51 is inevitably captured into a stable spin-orbit resonance, typically within tens to a hundred Myr.", rows: [captures.fraction_captured, captures.capture_orbits_q25, captures.capture_orbits_q50, captures.published.fraction_captured], evidence: [captures, ground_truth]}
+  - {where: "abstract, §3", claim: "The resonances are confirmed by direct integration of the equation of motion near their end points.", rows: [captures.ode_confirmed_fraction], correction: "the end states of the authors' map are regular under the equation of motion (ode_arbiter), which is why no trajectory of the conservative dynamics from the chaotic sea can have reached them: the map made those captures", evidence: [captures]}
+  - {where: "abstract, §2", claim: "Most resonances lie at high spin, above 960 n (such as 964:1 or 4169:4).", rows: [island964.center_omega_n, switching.commensurability, atlas.captures_lowest_stable_regular_commensurability], evidence: [island964, switching, atlas]}
+  - {where: "abstract, §4", claim: "Regular resonances: circulation with weakly librating aphelion spin and integer commensurability.", rows: [island964.kind, island964.half_width_theta_rad, island964.half_width_omega_n], evidence: [island964]}
+  - {where: "abstract, §4", claim: "Switching resonances of higher order, the orientation alternating between aligned and sidewise at aphelia and perihelia (4169:4).", rows: [switching.omega_mean_n, switching.commensurability, switching.theta_aphelion, switching.theta_perihelion, switching.kind], evidence: [switching]}
+  - {where: "abstract, §4", claim: "Jumping resonances: the aphelion spin alternates between two quantum states in the absence of spin-orbit commensurability.", rows: [jumping.omega_high_n, jumping.omega_low_n, jumping.mean_spin_commensurate], correction: "the two levels are found where the paper puts them, but their mean is 1917:2 to 5e-10 n: a period-2 orbit around the 1917:2 centre, which has period-doubled (jumping.centre_kind), and θ_ap is periodic, not random process-like (jumping.theta_ap_power_share)", evidence: [jumping, atlas]}
+  - {where: "abstract, §2", claim: "The islands are numerous at high spin but small, so that it takes millions of orbits of chaotic wandering to be entrapped in one of them by accident.", rows: [captures.fraction_captured], correction: "the islands are there (atlas), but in the conservative planar model a walk from the chaotic sea cannot enter one: the equation of motion walked with no map is declared captured by no sticky episode that lasts, and the maps' captures are made by the map or are sticky episodes that end (the §2 verdict); reaching an island takes dissipation", evidence: [captures, ground_truth, atlas]}
+  - {where: "§2, Fig. 1", claim: "The chaotic aphelion spin wanders between about 12 n and 1100 n.", rows: [captures.omega_min_n, captures.omega_max_n], evidence: [captures, ground_truth]}
+  - {where: "§2", claim: "The lowest high-spin resonance end point is about 963.5 n (1927:2).", rows: [atlas.captures_lowest_stable_regular_n, atlas.captures_lowest_stable_regular_commensurability, atlas.lowest_regular_elliptic_sidewise_n], evidence: [atlas, captures]}
+  - {where: "§4", claim: "About two thirds of the captures are regular resonances.", rows: [captures.regular_fraction, captures.published.regular_fraction], evidence: [captures]}
+  - {where: "§3, Fig. 3", claim: "The 964:1 island: its centre and its half-widths in θ and ω.", rows: [island964.center_omega_n, island964.half_width_theta_rad, island964.half_width_omega_n], evidence: [island964]}
+  - {where: "§3", claim: "A kick of more than 0.17 n per orbit would probably remove the body from 964:1.", rows: [island964.escape_kick_n_per_orbit], evidence: [island964]}
+  - {where: "§3, Fig. 4", claim: "A chain of three adjacent sidewise half-integer resonances.", rows: [chain.n_resonances, chain.all_sidewise], evidence: [chain]}
+  - {where: "§3, Fig. 5", claim: "2006 HY51 (σ = 0.2) lies just on the stable side of the σ–e boundary of 964:1.", rows: [sigma_e.hy51_stable, sigma_e.sigma_crit_at_hy51_e], evidence: [sigma_e]}
+  - {where: "§5, Fig. 8", claim: "In 3D, 964:1 stays stable for small deviations, Ω3 and the pitch librating freely.", rows: [euler3d.stable, euler3d.omega3_libration_n, euler3d.pitch_libration_rad], evidence: [euler3d]}
+  - {where: "§5", claim: "For larger deviations of the spin rates the body spins out of the resonance within about 200 orbits.", rows: [euler3d.escape_spin_rates_escapes, euler3d.escape_spin_rates_orbits], evidence: [euler3d]}
+  - {where: "conclusions", claim: "The characteristic capture times with 2006 HY51's parameters are well below 100 Myr.", rows: [captures.capture_orbits_q50, captures.published.capture_orbits_q50], evidence: [captures]}

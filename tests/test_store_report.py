@@ -209,6 +209,8 @@ def test_the_readme_glance_is_the_rendering_of_the_committed_results(tmp_path):
     text = (root / "README.md").read_text(encoding="utf-8")
     block = text.split(glance.START + "\n", 1)[1].split(glance.END, 1)[0]
     assert block == glance.render(root), "README glance is stale: run make report"
+    table = text.split(glance.TIMING_START + "\n", 1)[1].split(glance.TIMING_END, 1)[0]
+    assert table == glance.render_timings(root), "README timing table is stale: make report"
     # a copy of the project with one result changed renders differently
     for d in ("results", "reference"):
         shutil.copytree(root / d, tmp_path / d)

@@ -50,10 +50,14 @@ beside the table under the key of everything it reads.
 Accuracy and cost
 -----------------
 ``maps.diagnostics.fidelity`` compares the one-orbit dω with fresh direct integrations
-(the captures study reports it per band against the B-spline table's); the step's
-Jacobian (``jacobian``, analytic from g's second derivatives, and
-``maps.diagnostics.step_jacobian_det``, finite differences of the walker's own step)
-gives det J − 1.  A step costs two solves of 2–4 third-order iterations (Newton in blend
+(the captures study reports it per band against the B-spline table's).  The step's
+Jacobian ``jacobian`` is analytic from g's second derivatives, and its det is 1 by the
+construction's algebra, so it checks nothing; the check is by central differences of
+the map's own evaluation (``maps.diagnostics.map_jacobian_det``), whose error on this
+map is truncation ∝ ε² at large steps and round-off below: at 2000 random points of
+−300 … 1080 n on the paper grid, RMS |det J − 1| = 3.1e-2, 4.9e-4, 7.5e-6, 2.8e-6 for
+ε = 1e-3, 1e-4, 1e-5, 1e-6 n (the B-spline table's is ≈ 0.2 in the chaotic bulk, and
+does not fall with ε).  The captures study's ``area_error`` uses ε = 1e-5.  A step costs two solves of 2–4 third-order iterations (Newton in blend
 zones) and two evaluations of g.
 """
 from __future__ import annotations

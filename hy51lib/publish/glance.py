@@ -18,7 +18,8 @@ from ..run.store import atomic_write_text
 from .report import reference_rows
 from .verdict import NAMES, summary
 
-__all__ = ["render", "write_glance", "START", "END"]
+__all__ = ["render", "render_timings", "compute_time", "write_glance", "START", "END",
+           "TIMING_START", "TIMING_END"]
 
 START, END = "<!-- glance:start -->", "<!-- glance:end -->"
 
@@ -196,14 +197,78 @@ def render(root=None):
 
 
 def write_glance(root=None, readme=None):
-    """Replace the README's glance by ``render``; return the README's path."""
+    """Replace the README's glance by ``render`` and its table of computing times by
+    ``render_timings``; return the README's path."""
     root = Path(root) if root is not None else project_root()
     path = Path(readme) if readme is not None else root / "README.md"
-    text = path.read_text(encoding="utf-8")
-    pat = re.compile(re.escape(START) + r"\n.*?" + re.escape(END), re.S)
-    if not pat.search(text):
-        raise ValueError(f"{path.name} has no {START} … {END} block")
-    new = pat.sub(lambda _: f"{START}\n{render(root)}{END}", text)
+    text = new = path.read_text(encoding="utf-8")
+    for start, end, body in ((START, END, render), (TIMING_START, TIMING_END, render_timings)):
+        pat = re.compile(re.escape(start) + r"\n.*?" + re.escape(end), re.S)
+        if not pat.search(new):
+            raise ValueError(f"{path.name} has no {start} … {end} block")
+        new = pat.sub(lambda _, s=start, e=end, f=body: f"{s}\n{f(root)}{e}", new)
     if new != text:
         atomic_write_text(path, new)
     return path
+
+
+#: The README's table of computing times, between these markers (``render_timings``).
+TIMING_START, TIMING_END = "<!-- timing-table:start -->", "<!-- timing-table:end -->"
+#: Each section's paper figure, in the table's order.
+_FIGURES = (("switching", "Fig. 6"), ("jumping", "Fig. 7"), ("island964", "Fig. 3"),
+            ("chain", "Fig. 4"), ("atlas", "—"), ("sigma_e", "Fig. 5"), ("euler3d", "Fig. 8"),
+            ("captures", "Figs. 1–2"), ("ground_truth", "—"), ("eccentricity", "—"))
+
+
+def _duration(s):
+    if s is None:
+        return "—"
+    if s < 60:
+        return f"{s:.0f} s"
+    if s < 3600:
+        return f"{s / 60:.1f} min"
+    return f"{s / 3600:.1f} h"
+
+
+def compute_time(doc):
+    """The time of the computation behind a result and what it counts: (seconds, what).
+
+    ``compute_seconds_total`` (the stages' wall times, whichever run did them), else
+    ``compute_wall_seconds`` (this run's computation), else the core time of the walks
+    (``task_seconds`` of the blocks that record it), else ``wall_seconds`` (the last
+    notebook run, which reloads what is cached)."""
+    if doc.get("compute_seconds_total") is not None:
+        return float(doc["compute_seconds_total"]), "wall, all stages"
+    if doc.get("compute_wall_seconds") is not None:
+        return float(doc["compute_wall_seconds"]), "wall"
+    tasks = [b["task_seconds"] for b in doc.values()
+             if isinstance(b, dict) and b.get("task_seconds") is not None]
+    if tasks:
+        return float(sum(tasks)), "core time of the walks"
+    if doc.get("wall_seconds") is not None:
+        return float(doc["wall_seconds"]), "wall of the last run"
+    return None, ""
+
+
+def render_timings(root=None):
+    """The README's table of computing times, from ``results/paper/*.json``."""
+    root = Path(root) if root is not None else project_root()
+    lines = ["Computed from the committed results (`make report`): the time of the computation "
+             "behind each section's `results/paper/<section>.json` (`compute_time`: its "
+             "stages' wall times where it records them, whichever run did them), and the "
+             "machine of its last run (`_meta`). Runs on a shared machine are upper bounds.",
+             "", "| section (notebook) | paper figure | computation | what it counts | "
+             "machine | date |", "|---|---|---|---|---|---|"]
+    total = 0.0
+    for sec, fig in _FIGURES:
+        doc = load_results(sec, "paper", root)
+        if doc is None:
+            lines.append(f"| `{sec}` | {fig} | not run | — | — | — |")
+            continue
+        t, what = compute_time(doc)
+        total += t or 0.0
+        m = doc.get("_meta", {})
+        lines.append(f"| `{sec}` | {fig} | {_duration(t)} | {what} | {m.get('cores', '?')} "
+                     f"cores, {m.get('cpu') or '?'} | {str(m.get('date', '—'))[:10]} |")
+    lines += ["", f"In all {_duration(total)} of computation behind the committed results."]
+    return "\n".join(lines) + "\n"

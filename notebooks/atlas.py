@@ -98,6 +98,7 @@ t_start = time.perf_counter()
 # %%
 res = study.compute(params)
 rows = res["rows"]
+(omega_min, omega_max), zooms = res["scan_range_n"], res["zooms"]   # "auto": from the body
 csv_path = paths.project_root() / res["catalogue_csv"]
 store.atomic_write_text(csv_path, res["catalogue_csv_text"])
 print(f"{res['n_stable_starts']} stable starts of {res['n_starts']}; {len(rows)} islands "

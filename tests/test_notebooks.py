@@ -310,11 +310,11 @@ def test_another_body_end_to_end_in_ci_mode():
              "-p", "stickiness_orbits=1000000", "-p", "refinement_max_orbits=1000000"]
     assert pipeline.main(["run", "--mode", "ci", "--body", "phaethon", "captures", *short]) == 0
     assert pipeline.main(["run", "--mode", "ci", "--body", "phaethon", "ground_truth",
-                          "explore"]) == 0
+                          "explore", "atlas", "sigma_e"]) == 0
     assert paper_ci == {p: p.stat().st_mtime_ns for p in paper_ci}
     sea = grid.spin_range(outputs.bodies(ROOT)["phaethon"]["body"])
     docs = {s: json.loads((ROOT / "results" / "phaethon" / "ci" / f"{s}.json").read_text())
-            for s in ("captures", "ground_truth", "explore")}
+            for s in ("captures", "ground_truth", "explore", "atlas", "sigma_e")}
     for s, doc in docs.items():
         assert doc["body"]["name"] == "3200 Phaethon" and doc["body"]["e"] == 0.89, s
     cap = docs["captures"]
@@ -326,5 +326,14 @@ def test_another_body_end_to_end_in_ci_mode():
     assert cap["fraction_left_table"] == 0.0 and cap["omega_max_n"] < bands[-1][1]
     assert "published" not in cap and "symplectic" in cap
     assert docs["ground_truth"]["omega0_range_n"] == [lo, hi]
+    # the atlas near the top of its own sea, the sigma-e map of its own resonance there
+    from hy51lib.studies import atlas, sigma_e
+    a_lo, a_hi = docs["atlas"]["scan_range_n"]
+    assert a_lo == pytest.approx(atlas.AUTO_RANGE[0] * sea.sea_max, abs=0.1)
+    assert a_hi == pytest.approx(atlas.AUTO_RANGE[1] * sea.sea_max, abs=0.1)
+    w0 = docs["sigma_e"]["omega0_n"]
+    assert a_lo <= w0 <= a_hi and w0 == round(w0)              # a p:1 resonance of its own
+    assert docs["sigma_e"]["e_range"] == pytest.approx(
+        [0.89 + sigma_e.AUTO_E_OFFSETS[0], 0.89 + sigma_e.AUTO_E_OFFSETS[1]])
     figs = list((ROOT / "results" / "phaethon" / "ci" / "figures").glob("captures-*.png"))
     assert figs

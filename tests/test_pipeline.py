@@ -106,16 +106,19 @@ def test_a_body_runs_the_sections_that_apply_to_it():
     from hy51lib.run import paths
     root = paths.project_root()
     run, given, skipped = pipeline.body_sections("phaethon", pipeline.NOTEBOOKS, root, "ci")
-    assert run == ["captures", "ground_truth", "explore"]
+    assert run == ["atlas", "sigma_e", "captures", "ground_truth", "explore"]
     assert set(skipped) == set(pipeline.NOTEBOOKS) - set(run)
     assert "964:1" in skipped["island964"] and "moments" in skipped["euler3d"]
     # the body's parameters, and ranges of its own instead of 2006 HY51's
     assert given["explore"] == {"name": "3200 Phaethon", "e": 0.89, "period_days": 523.5,
                                 "sigma": 0.1, "a_au": 1.271}
     assert given["ground_truth"]["omega0_range"] == "auto"
+    assert given["atlas"]["omega_min"] == given["atlas"]["omega_max"] == "auto"
+    assert given["sigma_e"]["omega0"] == given["sigma_e"]["e_range"] == "auto"
     cap = given["captures"]
     assert cap["fidelity_range"] == cap["omega0_range"] == cap["low_end_max_n"] == "auto"
     assert "published" not in cap["map_kinds"] and "published" not in cap["refinement_grids"]
+    assert "halforbit" not in cap["map_kinds"]      # its grids are 2006 HY51's
     assert cap["refinement_grids"] == [g for g in pipeline.ci_parameters("captures", root)
                                        ["refinement_grids"] if g != "published"]
     # the paper's bodies: every section of their model, nothing derived

@@ -119,10 +119,7 @@ PAPER_BODY_ONLY = {
     "jumping": "it starts on 2006 HY51's jumping resonance (958.58 n)",
     "island964": "it measures 2006 HY51's 964:1 island",
     "chain": "it measures 2006 HY51's 1927:2, 1929:2, 1931:2 chain",
-    "atlas": "its scan (950-1100 n) and its captures cross-check are 2006 HY51's",
     "euler3d": "it follows 2006 HY51's 964:1 resonance in 3D",
-    "sigma_e": "it maps where 2006 HY51's 964:1 resonance exists (the start 964 n, the grid "
-               "e = 0.95-0.99)",
     "eccentricity": "it varies 2006 HY51's eccentricity (give another body's period and "
                     "sigma to it by hand, -p)",
 }
@@ -134,9 +131,12 @@ def _without_hy51_maps(names):
 
 #: What a run of another body injects into a section besides the body: its ranges
 #: derived from the body (``maps.grid.sea_starts`` and ``spin_range``), not 2006 HY51's
-#: 0-970 n starts, 15-1090 n fidelity test and 100 n low end; and no authors' map (their
-#: grid and FITPACK fit are 2006 HY51's).
+#: 0-970 n starts, 15-1090 n fidelity test and 100 n low end; no authors' map (their
+#: grid and FITPACK fit are 2006 HY51's); the atlas near the top of the body's sea, and
+#: the sigma-e map of the body's own lowest stable aligned resonance there, about its e.
 DERIVED = {"ground_truth": {"omega0_range": "auto"},
+           "atlas": {"omega_min": "auto", "omega_max": "auto", "zooms": "auto"},
+           "sigma_e": {"omega0": "auto", "e_range": "auto"},
            "captures": {"omega0_range": "auto", "fidelity_range": "auto",
                         "low_end_max_n": "auto", "map_kinds": _without_hy51_maps,
                         "refinement_grids": _without_hy51_maps}}

@@ -98,8 +98,15 @@ def validate(params):
     p = with_defaults(params, DEFAULTS)
     out = {"mode": paths.check_mode(p["mode"])}
     out.update(body_params(body_from_params(p)))
-    out["omega_min"] = check_real("omega_min", p["omega_min"], 0.0, 1e5, lo_open=True)
-    out["omega_max"] = check_real("omega_max", p["omega_max"], out["omega_min"], 1e5)
+    auto = [p["omega_min"] == "auto", p["omega_max"] == "auto"]
+    if any(auto) and not all(auto):
+        raise ValueError("omega_min and omega_max must both be 'auto' (derived from the "
+                         "body's sea) or both spins (n)")
+    if all(auto):
+        out["omega_min"] = out["omega_max"] = "auto"
+    else:
+        out["omega_min"] = check_real("omega_min", p["omega_min"], 0.0, 1e5, lo_open=True)
+        out["omega_max"] = check_real("omega_max", p["omega_max"], out["omega_min"], 1e5)
     out["scan_step"] = check_real("scan_step", p["scan_step"], 0.0, 10.0, lo_open=True)
     th = p["thetas"]
     if isinstance(th, (str, bytes)) or not hasattr(th, "__len__") or len(th) == 0:
@@ -114,9 +121,13 @@ def validate(params):
     out["max_order"] = check_int("max_order", p["max_order"], 1, 64)
     out["refine_centres"] = check_flag("refine_centres", p["refine_centres"])
     zs = p["zooms"]
-    if isinstance(zs, (str, bytes)) or not hasattr(zs, "__len__"):
+    if zs == "auto":
+        zs = []
+        out["zooms"] = "auto"
+    elif isinstance(zs, (str, bytes)) or not hasattr(zs, "__len__"):
         raise ValueError(f"zooms must be a list of [lo, hi] spin windows (n), got {zs!r}")
-    out["zooms"] = []
+    if out.get("zooms") != "auto":
+        out["zooms"] = []
     for i, z in enumerate(zs):
         if isinstance(z, (str, bytes)) or not hasattr(z, "__len__") or len(z) != 2:
             raise ValueError(f"zooms[{i}] must be a pair [lo, hi] (n) with lo < hi, got {z!r}")
@@ -125,6 +136,38 @@ def validate(params):
         out["zooms"].append([lo, hi])
     out["n_workers"] = check_int("n_workers", p["n_workers"], 0, 1024)
     return out
+
+
+#: The scan range "auto": these fractions of the body's sea top (``maps.grid.spin_range``:
+#: 1083.7 n for 2006 HY51) give 2006 HY51's 950-1100 n.
+AUTO_RANGE = (950.0 / 1083.7, 1100.0 / 1083.7)
+#: The detail windows "auto": two, each this fraction of the scan range wide, at the
+#: lowest regular island with an elliptic centre and at the lowest switching one (else
+#: at the range's middle).
+AUTO_ZOOM = 0.04
+
+
+def resolve(p):
+    """The parameters with the scan range "auto" derived from the body (``AUTO_RANGE``
+    of its sea top, on the scan step's grid; one-orbit integrations: see
+    ``maps.grid.spin_range``)."""
+    if p["omega_min"] != "auto":
+        return p
+    from ..maps.grid import spin_range
+    top = spin_range(body_from_params(p)).sea_max
+    step = p["scan_step"]
+    lo, hi = (round(f * top / step) * step for f in AUTO_RANGE)
+    return dict(p, omega_min=float(lo), omega_max=float(hi))
+
+
+def _auto_zooms(p, rows):
+    """The detail windows "auto" (``AUTO_ZOOM``) from the catalogue's rows."""
+    w = AUTO_ZOOM * (p["omega_max"] - p["omega_min"])
+    mid = 0.5 * (p["omega_min"] + p["omega_max"])
+    reg = [r["center_omega_n"] for r in rows if r["kind"] == "regular" and r.get("elliptic")]
+    sw = [r["center_omega_n"] for r in rows if r["kind"] == "switching"]
+    return [[round(c - w / 2, 6), round(c + w / 2, 6)]
+            for c in (min(reg) if reg else mid, min(sw) if sw else mid)]
 
 
 def _none_if_nan(x):
@@ -337,8 +380,10 @@ def compute(params):
             The stable starts.
         ``sec_theta``, ``sec_omega`` : ndarray, shape (n_stable, n_orbits + 1)
             Their aphelion sections (rad, unwrapped; n).
+        ``zooms`` : list of [lo, hi]
+            The detail windows (n; ``AUTO_ZOOM`` when "auto").
     """
-    p = validate(params)
+    p = resolve(validate(params))
     cache = paths.cache_folder(p["mode"], SECTION)
     workers = p["n_workers"] or ensemble.default_workers()
 
@@ -415,6 +460,7 @@ def compute(params):
         "workers": workers,
         # for the plots and the narrative (not saved)
         "rows": rows,
+        "zooms": _auto_zooms(p, rows) if p["zooms"] == "auto" else p["zooms"],
         "catalogue_csv_text": catalogue_csv(rows),
         "omega0": scan["omega0"],
         "kind": scan["kind"],

@@ -96,6 +96,41 @@ def _check_range(name, value, lo, hi):
     return [a, b]
 
 
+#: ``e_range`` "auto": the body's e plus these offsets (2006 HY51's 0.95-0.99 about
+#: its 0.9684), clipped to [0.5, 0.995].
+AUTO_E_OFFSETS = (-0.0184, 0.0216)
+
+
+def resolve(p):
+    """The parameters with "auto" derived from the body: ``e_range`` (``AUTO_E_OFFSETS``)
+    and ``omega0``, the body's lowest stable regular aligned resonance at a whole
+    multiple of n in the atlas's range near the top of its sea
+    (``eccentricity.first_islands`` over ``atlas.AUTO_RANGE`` of ``maps.grid.spin_range``'s
+    sea top; direct integrations, memoised), as 964 n is 2006 HY51's."""
+    out = dict(p)
+    body = body_from_params(p)
+    if p["e_range"] == "auto":
+        out["e_range"] = [max(0.5, round(body.e + AUTO_E_OFFSETS[0], 6)),
+                          min(0.995, round(body.e + AUTO_E_OFFSETS[1], 6))]
+    if p["omega0"] == "auto":
+        from ..maps.grid import spin_range
+        from .atlas import AUTO_RANGE
+        from .captures.params import Run
+        from .eccentricity import first_islands
+        top = spin_range(body).sea_max
+        run = Run(paths.cache_folder(p["mode"], SECTION), p["n_workers"] or
+                  ensemble.default_workers())
+        isl = first_islands(body, AUTO_RANGE[0] * top, AUTO_RANGE[1] * top, 64, run)
+        found = [x for x in (isl["aligned"],) if x is not None and
+                 x["commensurability"].endswith(":1")]
+        if not found:
+            raise RuntimeError(f"no stable regular aligned p:1 resonance of {body} in "
+                               f"{AUTO_RANGE[0] * top:.1f}-{AUTO_RANGE[1] * top:.1f} n: "
+                               "give omega0")
+        out["omega0"] = found[0]["omega_n"]
+    return out
+
+
 def validate(params):
     """Check every parameter of the section; return the completed, normalised dict.
 
@@ -123,8 +158,13 @@ def validate(params):
     out["n_sigma"] = check_int("n_sigma", p["n_sigma"], 2, 10_000)
     out["n_e"] = check_int("n_e", p["n_e"], 2, 10_000)
     out["sigma_range"] = _check_range("sigma_range", p["sigma_range"], 0.0, 1.0)
-    out["e_range"] = _check_range("e_range", p["e_range"], 0.0, 1.0)
-    out["theta0"], out["omega0"] = check_start(p["theta0"], p["omega0"])
+    out["e_range"] = ("auto" if p["e_range"] == "auto" else
+                      _check_range("e_range", p["e_range"], 0.0, 1.0))
+    if p["omega0"] == "auto":
+        out["theta0"] = check_start(p["theta0"], 0.0)[0]
+        out["omega0"] = "auto"
+    else:
+        out["theta0"], out["omega0"] = check_start(p["theta0"], p["omega0"])
     out["max_orbits"] = check_n_orbits(p["max_orbits"], "max_orbits", minimum=1)
     out["threshold"] = check_real("threshold", p["threshold"], 0.0, 1.0, lo_open=True,
                                   hi_open=True)
@@ -475,7 +515,7 @@ def compute(params, *, timer=None):
         ``e_low``, ``histories`` (name -> GALI(2) at aphelia 0..max_orbits, shape
         (max_orbits + 1,)) and ``history_sigma`` (name -> σ of that history).
     """
-    p = validate(params)
+    p = resolve(validate(params))
     s = _Setup(p)
     print(f"{p['n_e']} x {p['n_sigma']} grid, {s.workers} workers, initial pair orientation "
           f"φ = {s.phi:.4f} rad")

@@ -136,3 +136,13 @@ def test_missing_captures_and_fresh_rerun_are_reproducible(small, tmp_path, monk
         if not k.startswith("captures") and not any(t in k for t in TIMING):
             assert again[k] == res[k], k
     assert (tmp_path / ".cache" / "ci" / "atlas").is_dir()
+
+
+def test_the_scan_range_auto_is_both_ends_or_neither():
+    from hy51lib.studies import atlas
+    p = atlas.validate(dict(omega_min="auto", omega_max="auto", zooms="auto"))
+    assert p["omega_min"] == p["omega_max"] == p["zooms"] == "auto"
+    with pytest.raises(ValueError, match="both be 'auto'"):
+        atlas.validate(dict(omega_min="auto"))
+    # the rule: these fractions of 2006 HY51's sea top give its 950-1100 n
+    assert [f * 1083.7 for f in atlas.AUTO_RANGE] == pytest.approx([950.0, 1100.0])

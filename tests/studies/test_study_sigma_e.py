@@ -164,3 +164,14 @@ def test_cost_is_measured_only_with_a_timer(tmp_path, monkeypatch, small):
     assert r["stats"]["ms_per_orbit_tangent_dop853"] == 1e3 * 4.0 / SMALL["bench_orbits"]
     assert r["stats"]["tangent_taylor_speedup_over_dop853"] == 8.0
     assert math.isnan(r["stats"]["hy51_loglog_slope"])     # no orbits 10.. to fit
+
+
+def test_auto_start_and_eccentricities_are_checked_then_derived():
+    from hy51lib.studies import sigma_e
+    p = sigma_e.validate(dict(omega0="auto", e_range="auto"))
+    assert p["omega0"] == p["e_range"] == "auto"
+    with pytest.raises(ValueError, match="theta0"):
+        sigma_e.validate(dict(omega0="auto", theta0=float("nan")))
+    # e_range from the body's e (no integration): 2006 HY51's own grid
+    r = sigma_e.resolve(dict(sigma_e.validate(dict(e_range="auto"))))
+    assert r["e_range"] == pytest.approx([0.95, 0.99]) and r["omega0"] == 964.0

@@ -24,8 +24,9 @@ DOCS_STAMP := $(VENV)/.docs-$(TAG)
 export HY51_ROOT := $(CURDIR)
 export MPLBACKEND := Agg
 comma := ,
-# numba's on-disk cache lives in ~/.cache/hy51lib/numba/<hash of every package source>,
-# so every run after the first skips compilation and an edited source recompiles.
+# numba's on-disk cache lives in ~/.cache/hy51lib/numba/<hash of the code of every kernel
+# module, docstrings and comments left out>, so every run after the first skips
+# compilation, an edit of code recompiles and an edit of prose does not.
 
 .PHONY: all venv test test-fast figures figures-quick report verify verify-ci bench html test-html lock clean distclean help
 

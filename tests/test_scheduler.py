@@ -23,7 +23,7 @@ def cluster():
 
 def _plain(res, keys):
     """The statistics of a study's result, without its timings (JSON text, comparable)."""
-    timing = ("seconds", "ms_per_orbit", "cpu", "wall")
+    timing = ("seconds", "ms_per_orbit", "ns_per_orbit", "cpu", "wall")
     def strip(v):
         if isinstance(v, dict):
             return {k: strip(x) for k, x in v.items() if not any(t in k for t in timing)}
@@ -95,3 +95,39 @@ def test_pipeline_refuses_a_scheduler_that_does_not_answer(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "tcp://host:8786" in bad.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_the_captures_study_on_the_cluster_is_the_study_run_locally(cluster, tmp_path,
+                                                                     monkeypatch):
+    """The §2 study (ensembles of two maps, the ODE arbiter and its entry test, the
+    ODE's own walks, stickiness, refinement) gives the same statistics through the
+    cluster as locally, on a small table (the maps travel to the workers)."""
+    from hy51lib import HY51
+    from hy51lib.maps import symplectic
+    from hy51lib.maps.bspline import build
+    from hy51lib.maps.grid import Band, GridSpec
+    from hy51lib.studies import captures
+    table = build(GridSpec((Band(955.0, 975.0, 1.0, 12),), rtol=1e-10, atol=1e-10), HY51,
+                  n_workers=2, progress=False)
+    maps = {"symplectic": symplectic.build(table, seam=956.0)}
+    params = dict(mode="ci", n_trials=6, max_orbits=200_000, omega0_range=[956.0, 974.0],
+                  quiet_orbits=20_000, keep=200, group_size=2, confirm_orbits=20,
+                  continue_orbits=20_000, low_end_runs=1, low_end_orbits=20,
+                  fidelity_points=4, fidelity_range=[957.0, 973.0], convergence_trials=2,
+                  convergence_max_orbits=100_000, convergence_levels=[[[1], [2]]],
+                  bootstrap=50, map_kinds=["symplectic"], symplectic_trials=4,
+                  symplectic_max_orbits=200_000, arbiter_captures=2, arbiter_ode_orbits=60,
+                  arbiter_gali_orbits=40, arbiter_map_orbits=2000, entry_gali_orbits=20,
+                  stickiness_trials=2, stickiness_orbits=100_000,
+                  stickiness_quiets=[2000, 20_000], stickiness_fit_range=[10.0, 1e4],
+                  refinement_grids=["coarse", "table"], refinement_trials=2,
+                  refinement_max_orbits=100_000, ode_walks=2, ode_walks_orbits=40,
+                  ode_walks_stage=20, n_workers=2)
+    keys = [k for k, _ in captures.RESULTS if k != "*"] + ["bspline", "symplectic"]
+    monkeypatch.delenv(ensemble.SCHEDULER_ENV, raising=False)
+    monkeypatch.setenv("HY51_ROOT", str(tmp_path / "local"))
+    local = captures.compute(params, table=table, maps=maps)["results"]
+    monkeypatch.setenv("HY51_ROOT", str(tmp_path / "cluster"))
+    monkeypatch.setenv(ensemble.SCHEDULER_ENV, cluster.scheduler_address)
+    remote = captures.compute(params, table=table, maps=maps)["results"]
+    assert _plain(local, keys) == _plain(remote, keys)

@@ -156,7 +156,7 @@ def resolve(p):
     from ..maps.grid import spin_range
     top = spin_range(body_from_params(p)).sea_max
     step = p["scan_step"]
-    lo, hi = (round(f * top / step) * step for f in AUTO_RANGE)
+    lo, hi = (round(round(f * top / step) * step, 9) for f in AUTO_RANGE)
     return dict(p, omega_min=float(lo), omega_max=float(hi))
 
 

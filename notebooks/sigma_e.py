@@ -66,9 +66,9 @@ rtol = 1e-12
 atol = 1e-12
 check_rtol = 1e-10           # a second tolerance for the sensitivity of σ_crit
 check_seed = 1               # a second orientation for the same check
-n_scan = 71                  # σ points of the fine scan at HY51's eccentricity
-bisect_tol = 1e-4            # σ bracket of the refined σ_crit at HY51's e
-bisect_tol_e = 1e-5          # e bracket of the refined e_crit at HY51's σ
+n_scan = 71                  # σ points of the fine scan at the body's eccentricity
+bisect_tol = 1e-4            # σ bracket of the refined σ_crit at the body's e
+bisect_tol_e = 1e-5          # e bracket of the refined e_crit at the body's σ
 boundary_steps = 3           # bisection halvings of the grid boundary in every row
 width_level = 20             # "below ~20 orbits": the chaotic end of the transition
 n_workers = 0                # threads (0: all cores)
@@ -97,7 +97,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LogNorm
 
-from hy51lib import HY51
+from hy51lib.body import body_from_params
 from hy51lib.run import outputs, paths
 from hy51lib.run.timing import best_of_interleaved
 
@@ -147,12 +147,13 @@ res = study.compute(params, timer=best_of_interleaved)
 stats, fig_data = res["stats"], res["plot"]
 sig, ecc, count = fig_data["sigma"], fig_data["e"], fig_data["count"]
 sigma_crit, e_crit = fig_data["sigma_crit"], fig_data["e_crit"]
+B, w0 = body_from_params(params), stats["omega0_n"]     # the body, its start (n)
 for name, key in (("stable fraction of the grid", "stable_fraction"),
-                  ("σ_crit at e = 0.9684", "sigma_crit_at_hy51_e"),
+                  (f"σ_crit at e = {B.e:g}", "sigma_crit_at_body_e"),
                   (f"  … at rtol {check_rtol:g}", "sigma_crit_at_check_rtol"),
                   (f"  … with seed {check_seed}", "sigma_crit_at_check_seed"),
-                  ("e_crit at σ = 0.2", "e_crit_at_hy51_sigma"),
-                  ("HY51 orbit count", "hy51_count"),
+                  (f"e_crit at σ = {B.sigma:g}", "e_crit_at_body_sigma"),
+                  (f"{name}: orbit count", "body_count"),
                   ("transition width in σ", "transition_width_sigma"),
                   ("transition width in e", "transition_width_e"),
                   ("ms per orbit, tangent (Taylor)", "ms_per_orbit_tangent_taylor"),
@@ -182,12 +183,12 @@ cb.set_label(f"orbits until GALI(2) < {thr} (orbit number;\nfew: chaotic, {max_o
 inside = np.array([k == "inside" for k in stats["boundary_e_kind"]])
 ax.plot(np.asarray(stats["boundary_e_crit"])[inside], sig[inside], "w-", lw=1.2,
         label=r"boundary $e_{\rm crit}(\sigma)$ (bisection in $e$)")
-ax.plot([HY51.e], [HY51.sigma], "*", ms=13, mfc="k", mec="w",
-        label=rf"2006 HY51 ($e$ = {HY51.e}, $\sigma$ = {HY51.sigma})")
+ax.plot([B.e], [B.sigma], "*", ms=13, mfc="k", mec="w",
+        label=rf"{name} ($e$ = {B.e:g}, $\sigma$ = {B.sigma:g})")
 ax.set_xlabel(r"eccentricity $e$ (dimensionless)")
 ax.set_ylabel(r"triaxiality $\sigma = (B-A)/C$ (dimensionless)")
 ax.ticklabel_format(useOffset=False)
-ax.set_title(r"$\theta(0)=\pi$, $\omega(0)=964\,n$ at aphelion")
+ax.set_title(rf"$\theta(0)$ = {params['theta0']:.4g} rad, $\omega(0)$ = {w0:g} $n$ at aphelion")
 ax.legend(loc="upper right", fontsize=8, facecolor="0.4", labelcolor="w", framealpha=0.9)
 outputs.savefig(fig, SECTION, "map", mode, body=params)
 plt.show()
@@ -206,8 +207,8 @@ plt.show()
 # %%
 fig, (a0, a1, a2) = plt.subplots(1, 3, figsize=(14, 3.8))
 for ax, pre, crit, low, mark, lab, fixed in (
-        (a0, "sigma", sigma_crit, fig_data["sigma_low"], HY51.sigma, r"\sigma", f"$e$ = {HY51.e}"),
-        (a1, "e", e_crit, fig_data["e_low"], HY51.e, "e", rf"$\sigma$ = {HY51.sigma}")):
+        (a0, "sigma", sigma_crit, fig_data["sigma_low"], B.sigma, r"\sigma", f"$e$ = {B.e:g}"),
+        (a1, "e", e_crit, fig_data["e_low"], B.e, "e", rf"$\sigma$ = {B.sigma:g}")):
     ax.semilogy(stats["scan_" + pre], stats[f"scan_{pre}_count"], "o-", ms=3, color="tab:red",
                 label="orbit count (scan)")
     if math.isfinite(crit):
@@ -215,7 +216,7 @@ for ax, pre, crit, low, mark, lab, fixed in (
     if math.isfinite(low):
         ax.axvline(low, color="0.5", ls=":", lw=0.8,
                    label=f"< {width_level} orbits from {low:.5g}")
-    ax.axvline(mark, color="tab:blue", lw=0.8, label=f"HY51, ${lab}$ = {mark:g}")
+    ax.axvline(mark, color="tab:blue", lw=0.8, label=f"{name}, ${lab}$ = {mark:g}")
     ax.set_xlabel(f"${lab}$ (dimensionless)")
     ax.set_ylabel(f"orbits until GALI(2) < {thr} (orbit number)")
     ax.ticklabel_format(axis="x", useOffset=False)
@@ -223,17 +224,17 @@ for ax, pre, crit, low, mark, lab, fixed in (
     ax.legend(fontsize=7)
 hist, hsig = fig_data["histories"], fig_data["history_sigma"]
 k = np.arange(max_orbits + 1)
-for name, lab in (("hy51", r"HY51 ($\sigma$ = 0.2), $\theta(0) = \pi$"),
-                  ("hy51_off_centre", r"HY51, $\theta(0) = \pi + 0.1$"),
+for case, lab in (("body", rf"{name} ($\sigma$ = {B.sigma:g}), its start"),
+                  ("body_off_centre", rf"{name}, $\theta(0)$ + 0.1 rad"),
                   ("above_crit", rf"$\sigma$ = {hsig['above_crit']:.3f}"),
                   ("chaotic", rf"$\sigma$ = {hsig['chaotic']:.3f}")):
-    a2.loglog(k[1:], np.maximum(hist[name][1:], 1e-17), lw=1, label=lab)
-off = hist["hy51_off_centre"]
+    a2.loglog(k[1:], np.maximum(hist[case][1:], 1e-17), lw=1, label=lab)
+off = hist["body_off_centre"]
 a2.loglog(k[10:], off[10] * (k[10:] / 10.0) ** -2, "k:", lw=0.8, label=r"$\propto k^{-2}$")
 a2.axhline(threshold, color="0.5", lw=0.6, label=f"threshold {thr}")
 a2.set_xlabel("orbit number $k$")
 a2.set_ylabel("GALI(2) at aphelion (dimensionless)")
-a2.set_title(f"$e$ = {HY51.e}")
+a2.set_title(f"$e$ = {B.e:g}")
 a2.legend(fontsize=7)
 fig.tight_layout()
 outputs.savefig(fig, SECTION, "transition", mode, body=params)
@@ -245,9 +246,9 @@ plt.show()
 # %%
 stats["notebook_seconds"] = time.perf_counter() - t_start
 print(paths.relative(outputs.save_results(SECTION, mode, stats, res["parameters"])))
-print(f"σ_crit at e = 0.9684: {sigma_crit:.4f} (checks {stats['sigma_crit_at_check_rtol']:.4f} "
+print(f"σ_crit at e = {B.e:g}: {sigma_crit:.4f} (checks {stats['sigma_crit_at_check_rtol']:.4f} "
       f"at rtol {check_rtol:g}, {stats['sigma_crit_at_check_seed']:.4f} with seed "
-      f"{check_seed}); HY51 stable: {stats['hy51_stable']}; transition width "
+      f"{check_seed}); {name} stable: {stats['body_stable']}; transition width "
       f"{stats['transition_width_sigma']:.4f}")
 
 # %% [markdown]
@@ -267,8 +268,8 @@ print(f"σ_crit at e = 0.9684: {sigma_crit:.4f} (checks {stats['sigma_crit_at_ch
 #   exponentially in the number of rotations per passage, so the kick grows steeply
 #   with e and only in proportion to σ.
 # * **HY51 just on the stable side.**  GALI(2) at HY51 stays far above the threshold
-#   (`hy51_stable`); the margins to the boundary are σ_crit − 0.2 in σ
-#   (`hy51_margin_sigma`) and e_crit − 0.9684 in e (`hy51_margin_e`), the latter
+#   (`body_stable`); the margins to the boundary are σ_crit − 0.2 in σ
+#   (`body_margin_sigma`) and e_crit − 0.9684 in e (`body_margin_e`), the latter
 #   smaller than the transition width in e.  This is the paper's "located close to
 #   the boundary on the left-hand side, just enough for the stable 964:1 circulation
 #   resonance to emerge".
@@ -282,20 +283,20 @@ print(f"σ_crit at e = 0.9684: {sigma_crit:.4f} (checks {stats['sigma_crit_at_ch
 # * **No power law at the start itself.**  θ(0) = π, ω(0) = 964 n is, to within
 #   ~10⁻⁴ n, the elliptic fixed point at the centre of the 964:1 island (for HY51's σ
 #   and e).  There the tangent map is a rotation: GALI(2) oscillates at O(0.1–1) and
-#   does not decay (`hy51_loglog_slope` ≈ 0); the k⁻² decay of a regular orbit shows
-#   0.1 rad off the centre (`hy51_off_centre_loglog_slope`).  Either way the threshold
+#   does not decay (`body_loglog_slope` ≈ 0); the k⁻² decay of a regular orbit shows
+#   0.1 rad off the centre (`body_off_centre_loglog_slope`).  Either way the threshold
 #   is not reached within 100 orbits, so the yellow area is the same.
 
 # %%
-print(f"σ_crit(e = 0.9684) = {stats['sigma_crit_at_hy51_e']:.4f} "
-      f"(spread {stats['sigma_crit_spread']:.4f}); e_crit(σ = 0.2) = "
-      f"{stats['e_crit_at_hy51_sigma']:.5f}")
-print(f"margins of HY51: Δσ = {stats['hy51_margin_sigma']:+.4f}, "
-      f"Δe = {stats['hy51_margin_e']:+.5f}; transition widths: "
+print(f"σ_crit(e = {B.e:g}) = {stats['sigma_crit_at_body_e']:.4f} "
+      f"(spread {stats['sigma_crit_spread']:.4f}); e_crit(σ = {B.sigma:g}) = "
+      f"{stats['e_crit_at_body_sigma']:.5f}")
+print(f"margins of {name}: Δσ = {stats['body_margin_sigma']:+.4f}, "
+      f"Δe = {stats['body_margin_e']:+.5f}; transition widths: "
       f"{stats['transition_width_sigma']:.4f} in σ, {stats['transition_width_e']:.5f} in e")
 inside_e = np.asarray(stats["boundary_e_crit"])[inside]
 if inside_e.size:
     print(f"e_crit(σ) over σ = {sig[0]:.2f} … {sig[-1]:.2f}: {inside_e.min():.4f} … "
           f"{inside_e.max():.4f}")
-print(f"GALI(2) log-log slope over orbits 10–100: {stats['hy51_loglog_slope']:+.2f} at HY51's "
-      f"start, {stats['hy51_off_centre_loglog_slope']:+.2f} 0.1 rad off it")
+print(f"GALI(2) log-log slope over orbits 10–100: {stats['body_loglog_slope']:+.2f} at {name}'s "
+      f"start, {stats['body_off_centre_loglog_slope']:+.2f} 0.1 rad off it")

@@ -21,7 +21,7 @@ claims:
   - {where: "§3, Fig. 3", claim: "The 964:1 island: its centre and its half-widths in θ and ω.", rows: [island964.center_omega_n, island964.half_width_theta_rad, island964.half_width_omega_n], evidence: [island964]}
   - {where: "§3", claim: "A kick of more than 0.17 n per orbit would probably remove the body from 964:1.", rows: [island964.escape_kick_n_per_orbit], evidence: [island964]}
   - {where: "§3, Fig. 4", claim: "A chain of three adjacent sidewise half-integer resonances.", rows: [chain.n_resonances, chain.all_sidewise], evidence: [chain]}
-  - {where: "§3, Fig. 5", claim: "2006 HY51 (σ = 0.2) lies just on the stable side of the σ–e boundary of 964:1.", rows: [sigma_e.hy51_stable, sigma_e.sigma_crit_at_hy51_e], evidence: [sigma_e]}
+  - {where: "§3, Fig. 5", claim: "2006 HY51 (σ = 0.2) lies just on the stable side of the σ–e boundary of 964:1.", rows: [sigma_e.body_stable, sigma_e.sigma_crit_at_body_e], evidence: [sigma_e]}
   - {where: "§5, Fig. 8", claim: "In 3D, 964:1 stays stable for small deviations, Ω3 and the pitch librating freely.", rows: [euler3d.stable, euler3d.omega3_libration_n, euler3d.pitch_libration_rad], evidence: [euler3d]}
   - {where: "§5", claim: "For larger deviations of the spin rates the body spins out of the resonance within about 200 orbits.", rows: [euler3d.escape_spin_rates_escapes, euler3d.escape_spin_rates_orbits], evidence: [euler3d]}
   - {where: "conclusions", claim: "The characteristic capture times with 2006 HY51's parameters are well below 100 Myr.", rows: [captures.capture_orbits_q50, captures.published.capture_orbits_q50], evidence: [captures]}

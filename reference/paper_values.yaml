@@ -61,8 +61,8 @@ rows:
   - {section: atlas, key: captures_lowest_stable_regular_n, where: "§2", quantity: "lowest resonance end point: the captures' lowest end state inside a catalogued regular island with an elliptic centre (n)", paper: 963.5, compare: abs, tolerance: 0.5, note: "end states of our B-spline map's captures (results/paper/captures.json) on the atlas's catalogue (four θ lines, 950-1100 n; captures_on_stable_regular of them); the atlas's own lowest stable island is the paper's 1927:2 (lowest_regular_elliptic_sidewise_n), so a difference is one of capture statistics on our map, not of the islands"}
   - {section: atlas, key: captures_lowest_stable_regular_commensurability, where: "§2", quantity: "its commensurability", paper: "1927:2", compare: equal, note: "follows from the end state above (captures_lowest_stable_regular_n)"}
   # --- sigma_e (Fig. 5) -----------------------------------------------------------
-  - {section: sigma_e, key: hy51_stable, where: "Fig. 5", quantity: "HY51 (σ = 0.2) on the stable side", paper: true, compare: bool}
-  - {section: sigma_e, key: sigma_crit_at_hy51_e, where: "Fig. 5", quantity: "boundary σ at e = 0.9684 (just above 0.2)", paper: 0.2, compare: at_least}
+  - {section: sigma_e, key: body_stable, where: "Fig. 5", quantity: "HY51 (σ = 0.2) on the stable side", paper: true, compare: bool}
+  - {section: sigma_e, key: sigma_crit_at_body_e, where: "Fig. 5", quantity: "boundary σ at e = 0.9684 (just above 0.2)", paper: 0.2, compare: at_least}
   - {section: sigma_e, key: transition_width_sigma, where: "Fig. 5", quantity: "width of the chaos/stability transition in σ (sharp)", paper: null, compare: info}
   # --- switching (Fig. 6) ---------------------------------------------------------
   - {section: switching, key: omega_mean_n, where: "Fig. 6", quantity: "switching resonance aphelion spin (n)", paper: 1042.25, compare: abs, tolerance: 0.01}

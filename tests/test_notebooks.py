@@ -27,7 +27,7 @@ REQUIRED = {
     "chain": ["centers_n", "commensurabilities", "half_widths_omega_n", "half_widths_theta_rad"],
     "atlas": ["n_islands", "n_regular", "n_switching", "n_jumping", "scan_step_n",
               "captures_on_catalogue_fraction"],
-    "sigma_e": ["grid_shape", "sigma_range", "e_range", "sigma_crit_at_hy51_e", "hy51_stable",
+    "sigma_e": ["grid_shape", "sigma_range", "e_range", "sigma_crit_at_body_e", "body_stable",
                 "transition_width_sigma", "boundary"],
     "euler3d": ["n_orbits", "omega3_libration_n", "pitch_libration_rad", "stable",
                 "escape_scale_factor", "escape_orbits", "escape_search", "ms_per_orbit",
@@ -88,9 +88,9 @@ def _atlas(doc):
 
 def _sigma_e(doc):
     # HY51 (sigma = 0.2) is stable and the boundary lies just above it
-    assert doc["hy51_stable"] and 0.2 < doc["sigma_crit_at_hy51_e"] < 0.3
+    assert doc["body_stable"] and 0.2 < doc["sigma_crit_at_body_e"] < 0.3
     lo, hi = doc["sigma_crit_bracket"]
-    assert lo <= doc["sigma_crit_at_hy51_e"] <= hi and hi - lo < 0.01
+    assert lo <= doc["sigma_crit_at_body_e"] <= hi and hi - lo < 0.01
     assert 0.0 < doc["stable_fraction"] < 1.0
 
 

@@ -451,17 +451,18 @@ def _bench(s, timer):
 
 # ------------------------------------------------------------------------- histories
 
-HISTORY_CASES = ("hy51", "hy51_off_centre", "above_crit", "chaotic")
+HISTORY_CASES = ("body", "body_off_centre", "above_crit", "chaotic")
 
 
 def _histories(s, sigma_crit):
     p = s.p
-    key = dict(s.key, what="histories", sigma_crit=sigma_crit, body=s.body)
+    key = dict(s.key, what="histories", sigma_crit=sigma_crit, body=s.body,
+               cases=list(HISTORY_CASES))
 
     def run():
         b = s.body
         sc = sigma_crit if math.isfinite(sigma_crit) else b.sigma
-        cases = {"hy51": (b, p["theta0"]), "hy51_off_centre": (b, p["theta0"] + 0.1),
+        cases = {"body": (b, p["theta0"]), "body_off_centre": (b, p["theta0"] + 0.1),
                  "above_crit": (b.replace(sigma=min(0.99, sc + 0.01)), p["theta0"]),
                  "chaotic": (b.replace(sigma=min(0.99, sc + 0.1)), p["theta0"])}
         out = {}
@@ -541,23 +542,23 @@ def compute(params, *, timer=None):
         "e_range": [float(s.ecc[0]), float(s.ecc[-1])],
         "theta0": p["theta0"], "omega0_n": p["omega0"], "max_orbits": int(mo),
         "threshold": p["threshold"],
-        "sigma_crit_at_hy51_e": sigma_crit,
+        "sigma_crit_at_body_e": sigma_crit,
         "sigma_crit_bracket": scan["s_crit"],
         "sigma_crit_at_check_rtol": _finite_or_nan(checks[0]),
         "sigma_crit_at_check_seed": _finite_or_nan(checks[1]),
         "sigma_crit_spread": float(np.ptp(all_crit)) if all_crit.size else math.nan,
-        "hy51_count": int(scan["c_hy51"]),
-        "hy51_stable": bool(int(scan["c_hy51"]) >= mo),
-        "hy51_margin_sigma": sigma_crit - s.body.sigma,
+        "body_count": int(scan["c_hy51"]),
+        "body_stable": bool(int(scan["c_hy51"]) >= mo),
+        "body_margin_sigma": sigma_crit - s.body.sigma,
         "width_level_orbits": int(p["width_level"]),
         "sigma_below_width_level": sigma_low,
         "transition_width_sigma": sigma_low - sigma_crit,
         "stable_windows_above_sigma_crit": window_count(scan["s_count"], mo),
-        "e_crit_at_hy51_sigma": e_crit,
+        "e_crit_at_body_sigma": e_crit,
         "e_crit_bracket": scan["e_crit"],
         "e_crit_at_check_rtol": _finite_or_nan(e_checks[0]),
         "e_crit_at_check_seed": _finite_or_nan(e_checks[1]),
-        "hy51_margin_e": e_crit - s.body.e,
+        "body_margin_e": e_crit - s.body.e,
         "e_below_width_level": e_low,
         "transition_width_e": e_low - e_crit,
         "stable_windows_above_e_crit": window_count(scan["e_count"], mo),
@@ -584,9 +585,9 @@ def compute(params, *, timer=None):
         "workers": int(s.workers),
     }
     hist = _histories(s, sigma_crit)
-    stats["hy51_off_centre_loglog_slope"] = _loglog_slope(hist["hy51_off_centre"])
-    stats["hy51_loglog_slope"] = _loglog_slope(hist["hy51"])
-    stats["hy51_gali_min"] = float(np.min(hist["hy51"]))
+    stats["body_off_centre_loglog_slope"] = _loglog_slope(hist["body_off_centre"])
+    stats["body_loglog_slope"] = _loglog_slope(hist["body"])
+    stats["body_gali_min"] = float(np.min(hist["body"]))
     parameters = dict(
         {k: p[k] for k in ("name", "e", "period_days", "sigma", "a_au", "n_sigma", "n_e", "sigma_range", "e_range", "theta0", "omega0",
                            "max_orbits", "threshold", "seed")},

@@ -99,8 +99,8 @@ def _count(sigma, e, p):
 
 def test_hy51_sits_on_the_stable_side(small):
     s = small["stats"]
-    assert s["hy51_stable"] and s["hy51_count"] == SMALL["max_orbits"]
-    assert s["sigma_crit_at_hy51_e"] > HY51.sigma and s["hy51_margin_sigma"] > 0
+    assert s["body_stable"] and s["body_count"] == SMALL["max_orbits"]
+    assert s["sigma_crit_at_body_e"] > HY51.sigma and s["body_margin_sigma"] > 0
     # NaN when no scan point past the crossing falls below width_level
     assert not (s["transition_width_sigma"] < 0) and not (s["transition_width_e"] < 0)
 
@@ -139,11 +139,11 @@ def test_gali_histories_regular_and_chaotic(small):
     s, hist, p = small["stats"], small["plot"]["histories"], study.validate(SMALL)
     assert all(len(h) == p["max_orbits"] + 1 for h in hist.values())
     # 0.1 rad off HY51's start, the k^-2 law of a regular orbit ...
-    assert -2.5 < s["hy51_off_centre_loglog_slope"] < -1.5
+    assert -2.5 < s["body_off_centre_loglog_slope"] < -1.5
     # ... at the start itself (the island's elliptic centre) GALI(2) only oscillates
     # (over orbits 10-30 the oscillation still tilts the fit; -0.08 over 10-100)
-    assert s["hy51_loglog_slope"] > s["hy51_off_centre_loglog_slope"] + 1.0
-    assert s["hy51_gali_min"] > 0.05
+    assert s["body_loglog_slope"] > s["body_off_centre_loglog_slope"] + 1.0
+    assert s["body_gali_min"] > 0.05
     # well into chaos, the exponential fall through the threshold
     assert np.min(hist["chaotic"]) < p["threshold"]
 
@@ -163,7 +163,7 @@ def test_cost_is_measured_only_with_a_timer(tmp_path, monkeypatch, small):
     assert r["stats"]["ms_per_orbit_tangent"] == 1e3 * 0.5 / SMALL["bench_orbits"]   # Taylor
     assert r["stats"]["ms_per_orbit_tangent_dop853"] == 1e3 * 4.0 / SMALL["bench_orbits"]
     assert r["stats"]["tangent_taylor_speedup_over_dop853"] == 8.0
-    assert math.isnan(r["stats"]["hy51_loglog_slope"])     # no orbits 10.. to fit
+    assert math.isnan(r["stats"]["body_loglog_slope"])     # no orbits 10.. to fit
 
 
 def test_auto_start_and_eccentricities_are_checked_then_derived():

@@ -81,13 +81,18 @@ print(f"classifier: {verdict.label}, {verdict.commensurability} (⟨ω⟩ = {ver
 
 # %%
 hi, lo = stats["omega_high_n"], stats["omega_low_n"]
-p, q = (int(x) for x in stats["nearest_commensurability"].split(":"))
-print(f"levels {hi:.5f} n and {lo:.5f} n (offsets {stats['offset_from_commensurability_n']:+.5f}, "
-      f"{stats['offset_low_from_commensurability_n']:+.5f} n from {p}/{q}); θ_ap = "
-      f"{stats['theta_aphelion_mean']:.5f} rad ± {stats['theta_aphelion_spread'] / 2:.1e}")
-print(f"mean spin − {p}/{q} = {stats['mean_spin_offset_n']:+.1e} n: "
-      f"{'commensurate' if stats['mean_spin_commensurate'] else 'not commensurate'} "
-      f"(within {study.COMMENSURATE_TOL_N:g} n)")
+resonant = stats["nearest_commensurability"] is not None  # another body or start may not be
+p, q = (int(x) for x in stats["nearest_commensurability"].split(":")) if resonant else (0, 0)
+if not resonant:
+    print(f"no levels: the classifier reads the orbit as {stats['kind']} "
+          f"(mean spin {stats['mean_spin_n']:.4f} n)")
+else:
+    print(f"levels {hi:.5f} n and {lo:.5f} n (offsets {stats['offset_from_commensurability_n']:+.5f}, "
+          f"{stats['offset_low_from_commensurability_n']:+.5f} n from {p}/{q}); θ_ap = "
+          f"{stats['theta_aphelion_mean']:.5f} rad ± {stats['theta_aphelion_spread'] / 2:.1e}")
+    print(f"mean spin − {p}/{q} = {stats['mean_spin_offset_n']:+.1e} n: "
+          f"{'commensurate' if stats['mean_spin_commensurate'] else 'not commensurate'} "
+          f"(within {study.COMMENSURATE_TOL_N:g} n)")
 if stats["centre_kind"] is not None:
     print(f"centre {stats['centre_commensurability']} at {stats['centre_omega_n']:.7f} n, "
           f"trace {stats['centre_trace']:.3f}: {stats['centre_kind']}")
@@ -101,14 +106,15 @@ k = np.arange(om.size)
 fig, ax = plt.subplots(figsize=(7, 3.4))
 ax.step(k, om, where="post", color="k", lw=0.8, label="guide to the eye")
 ax.plot(k, om, "o", color="tab:blue", ms=3, label=r"$\omega_{\rm ap}$ at each aphelion")
-ax.axhline(p / q, color="0.6", ls=":", lw=0.8, label=f"{p}/{q} = {p / q:g}")
+if resonant:
+    ax.axhline(p / q, color="0.6", ls=":", lw=0.8, label=f"{p}/{q} = {p / q:g}")
 ax.legend(loc="center right", fontsize=8)
 ax.set_xlim(-0.5, min(40, om.size - 1) + 0.5)
 ax.ticklabel_format(axis="y", useOffset=False)
 ax.set_xlabel("orbit number")
 ax.set_ylabel(r"$\omega_{\rm ap}$ (n)")
 ax.set_title(rf"jumping resonance: {lo:.5f} n ↔ {hi:.5f} n, $\theta_{{\rm ap}}$ ≈ "
-             f"{stats['theta_aphelion_mean']:.4f} rad")
+             f"{stats['theta_aphelion_mean']:.4f} rad" if resonant else f"{stats['kind']}: no levels")
 outputs.savefig(fig, SECTION, "fig7", mode, body=params)
 plt.show()
 
@@ -144,17 +150,18 @@ outputs.savefig(fig, SECTION, "theta", mode, body=params)
 plt.show()
 
 # %%
-display(Markdown(
-    f"θ_ap stays within ±{stats['theta_aphelion_spread'] / 2:.1e} rad of "
-    f"{stats['theta_aphelion_mean']:.5f} rad (π/2 = {math.pi / 2:.5f}), but it is not a random "
-    f"scatter: over {stats['periodogram_orbits']} orbits one frequency, "
-    f"{stats['theta_ap_peak_frequency']:.3f} cycles per orbit (an apparent period of "
-    f"{stats['theta_ap_period_orbits']:.2f} ± {stats['theta_ap_period_resolution_orbits']:.2f} "
-    f"orbits), carries {100 * stats['theta_ap_power_share']:.1f}% of its variance.  The "
-    f"libration is periodic; sampled once per orbit so close to the Nyquist limit of 2 orbits, "
-    f"consecutive aphelia catch it at nearly opposite phases, so the points alternate in sign "
-    f"with an amplitude that seems to vary at random; they all lie on one sinusoid (panel a).  Aphelion sampling cannot tell the "
-    f"apparent frequency f from 1 − f (a true period of {1 / (1 - stats['theta_ap_peak_frequency']):.2f} orbits)."))
+if resonant:  # what follows reads a libration: a chaotic orbit has none
+    display(Markdown(
+        f"θ_ap stays within ±{stats['theta_aphelion_spread'] / 2:.1e} rad of "
+        f"{stats['theta_aphelion_mean']:.5f} rad (π/2 = {math.pi / 2:.5f}), but it is not a random "
+        f"scatter: over {stats['periodogram_orbits']} orbits one frequency, "
+        f"{stats['theta_ap_peak_frequency']:.3f} cycles per orbit (an apparent period of "
+        f"{stats['theta_ap_period_orbits']:.2f} ± {stats['theta_ap_period_resolution_orbits']:.2f} "
+        f"orbits), carries {100 * stats['theta_ap_power_share']:.1f}% of its variance.  The "
+        f"libration is periodic; sampled once per orbit so close to the Nyquist limit of 2 orbits, "
+        f"consecutive aphelia catch it at nearly opposite phases, so the points alternate in sign "
+        f"with an amplitude that seems to vary at random; they all lie on one sinusoid (panel a).  Aphelion sampling cannot tell the "
+        f"apparent frequency f from 1 − f (a true period of {1 / (1 - stats['theta_ap_peak_frequency']):.2f} orbits)."))
 
 # %%
 outputs.save_results(SECTION, mode, stats,

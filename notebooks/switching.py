@@ -96,8 +96,9 @@ ax.set_yticklabels(["0", "π/4", "π/2", "3π/4", "π"])
 ax.set_xlim(-0.5, min(40, om.size - 1) + 0.5)
 ax.set_xlabel("orbit number")
 ax.set_ylabel(r"$\theta$ mod $\pi$ (rad)")
-ax.set_title(f"{verdict.commensurability} {verdict.kind} resonance, "
-             rf"$\omega_{{\rm ap}}$ = {stats['omega_mean_n']:.4f} n")
+ax.set_title((f"{verdict.commensurability} {verdict.kind} resonance, "
+              if verdict.commensurability else f"{verdict.kind}: no resonance, mean ")
+             + rf"$\omega_{{\rm ap}}$ = {stats['omega_mean_n']:.4f} n")
 ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
 outputs.savefig(fig, SECTION, "fig6", mode, body=params)
 plt.show()
@@ -121,7 +122,11 @@ plt.show()
 # %%
 outputs.save_results(SECTION, mode, stats,
                     parameters={k: v for k, v in params.items() if k != "mode"})
-print(f"θ_ap cycles through {np.round(stats['theta_aphelion'], 4)} rad "
-      f"(π/4 = {math.pi / 4:.4f}, 3π/4 = {3 * math.pi / 4:.4f}); "
-      f"θ_peri through {np.round(stats['theta_perihelion'], 4)}; "
-      f"spread of ω_ap {stats['omega_spread_n']:.2e} n.")
+if stats["theta_aphelion"] is None:  # another body or start: no cycle to show
+    print(f"no cycle: the classifier reads the orbit as {stats['kind']}; "
+          f"spread of ω_ap {stats['omega_spread_n']:.2e} n.")
+else:
+    print(f"θ_ap cycles through {np.round(stats['theta_aphelion'], 4)} rad "
+          f"(π/4 = {math.pi / 4:.4f}, 3π/4 = {3 * math.pi / 4:.4f}); "
+          f"θ_peri through {np.round(stats['theta_perihelion'], 4)}; "
+          f"spread of ω_ap {stats['omega_spread_n']:.2e} n.")

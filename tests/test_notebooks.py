@@ -337,3 +337,19 @@ def test_another_body_end_to_end_in_ci_mode():
         [0.89 + sigma_e.AUTO_E_OFFSETS[0], 0.89 + sigma_e.AUTO_E_OFFSETS[1]])
     figs = list((ROOT / "results" / "phaethon" / "ci" / "figures").glob("captures-*.png"))
     assert figs
+
+
+@pytest.mark.notebook
+def test_a_paper_section_takes_another_eccentricity():
+    # The switching and jumping notebooks on 2006 HY51 at e = 0.98 (the body of
+    # reference/bodies.yaml of that name and elements): computed for that body, recorded
+    # with it, in its own folder; the paper's CI results untouched.  At this eccentricity
+    # the paper's starts need not lie on a resonance, and the notebooks must still run.
+    paper_ci = {p: p.stat().st_mtime_ns for p in (ROOT / "results" / "ci").glob("*.json")}
+    body = ["-p", "e=0.98", "-p", "name=2006 HY51 at e = 0.98"]
+    assert pipeline.main(["run", "--mode", "ci", "switching", "jumping", *body]) == 0
+    assert paper_ci == {p: p.stat().st_mtime_ns for p in paper_ci}
+    for s in ("switching", "jumping"):
+        doc = json.loads((ROOT / "results" / "hy51-e098" / "ci" / f"{s}.json").read_text())
+        assert doc["body"]["e"] == 0.98 and doc["body"]["name"] == "2006 HY51 at e = 0.98", s
+        assert doc["_meta"]["parameters"]["e"] == 0.98 and doc["n_orbits"] == 40, s

@@ -68,9 +68,9 @@ def scipy_map_ns(table, n_orbits=20_000, band=-1, w0=1000.0, th0=0.4):
 
 def direct_orbit_ns(w0=964.0, n_orbits=20):
     """ns per orbit of direct integration (Taylor kernel, default tolerance)."""
-    planar.aphelion_section(0.3, w0, 2)                            # compile / load
+    planar.aphelion_section(0.3, w0, 2, body=HY51)                            # compile / load
     t0 = time.thread_time()
-    planar.aphelion_section(0.3, w0, n_orbits)
+    planar.aphelion_section(0.3, w0, n_orbits, body=HY51)
     return 1e9 * (time.thread_time() - t0) / n_orbits
 
 
@@ -99,7 +99,7 @@ def resident_ns(table, n_walks, n_orbits, det, repeat):
     top = table.spec.bands[-1]
     small = bspline.Table.from_function(
         grid.GridSpec((grid.Band(960.0, 960.0 + 8 * top.step, top.step, top.n_phi),)),
-        lambda W, PH: (0.0 * W, 0.3 * np.sin(2.0 * PH)))
+        lambda W, PH: (0.0 * W, 0.3 * np.sin(2.0 * PH)), body=HY51)
     rng = np.random.default_rng(2)
     th0 = rng.uniform(0, math.pi, n_walks)
     w0 = rng.uniform(961.0, 960.0 + 7 * top.step, n_walks)

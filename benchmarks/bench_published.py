@@ -75,11 +75,11 @@ def main(argv=None):
     else:
         pt = published.load_or_build(verbose=False)
         which = "published"
-    if bspline.table_path("paper").exists():
+    if bspline.table_path("paper", body=HY51).exists():
         bt = bspline.load_or_build(HY51, "paper", verbose=False)
         bwhich = "paper"
     else:
-        bt = bspline.Table.from_function(grid.GRIDS["paper"], synthetic_kicks)
+        bt = bspline.Table.from_function(grid.GRIDS["paper"], synthetic_kicks, body=HY51)
         bwhich = "synthetic"
     det = fastmap.CaptureDetector(quiet_orbits=10**15)
     rng = np.random.default_rng(1)

@@ -11,7 +11,6 @@ import numpy as np
 
 from . import planar
 from .run import store
-from .body import HY51
 from .core.dop853 import INTEGRATOR_VERSION
 
 __all__ = ["apse_run"]
@@ -19,7 +18,7 @@ __all__ = ["apse_run"]
 _VERSION = "apse_run-1"
 
 
-def apse_run(theta0, omega0, n_orbits, body=HY51, *, rtol=None, atol=None, method="taylor",
+def apse_run(theta0, omega0, n_orbits, body, *, rtol=None, atol=None, method="taylor",
              cache_dir=None, name="apse"):
     """Aphelion and perihelion states of one trajectory, cached on disk.
 

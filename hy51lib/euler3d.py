@@ -64,7 +64,7 @@ import math
 import numpy as np
 
 from ._validate import check_finite, check_flag, check_n_orbits, check_tol, check_vec3
-from .body import HY51_3D, check_body
+from .body import check_body
 from .core.dop853 import STATUS_OK, status_message
 from .core.euler3d import MAX_STEPS_PER_STOP, euler3d_rhs, integrate_stops_3d
 
@@ -267,7 +267,7 @@ def _run(q0, w0, psi0, stops, body, rtol, atol, torque):
     return out, steps
 
 
-def quaternion_section(q0, omega0, n_orbits, body=HY51_3D, rtol=DEFAULT_RTOL,
+def quaternion_section(q0, omega0, n_orbits, body, rtol=DEFAULT_RTOL,
                        atol=DEFAULT_ATOL, torque=True, perihelia=False, psi0=0.0):
     """Quaternions and body rates at successive aphelia (and perihelia).
 
@@ -355,7 +355,7 @@ def _unwrap_spin(y3_wrapped, psi, y3_start):
     return y3
 
 
-def aphelion_section_3d(angles0, omega0, n_orbits, body=HY51_3D, rtol=DEFAULT_RTOL,
+def aphelion_section_3d(angles0, omega0, n_orbits, body, rtol=DEFAULT_RTOL,
                         atol=DEFAULT_ATOL, torque=True, perihelia=False):
     """Angles and body rates at successive aphelia (and perihelia), full 3D.
 

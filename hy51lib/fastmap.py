@@ -72,7 +72,6 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._validate import check_finite, check_n_orbits
-from .body import HY51
 from .core.detector import (REASON_CAPTURED, REASON_LEFT_TABLE, REASON_MAX_ORBITS, REASONS,
                             capture_update, log_bin)
 from .core.detector import quiet_runs as _quiet_runs_kernel
@@ -160,7 +159,7 @@ class CaptureDetector:
         object.__setattr__(self, "quiet_orbits", check_n_orbits(self.quiet_orbits,
                                                                 "quiet_orbits", 1))
 
-    def rate_n(self, body=HY51) -> float:
+    def rate_n(self, body) -> float:
         """The centre's slew rate in units of n per orbit for ``body``."""
         return self.rate_rad_per_day / body.n
 

@@ -56,7 +56,7 @@ import numpy as np
 from ._validate import (check_choice, check_finite, check_n_orbits, check_seed, check_start,
                         check_threshold, check_tol)
 from .bisect import bisect_boundary
-from .body import HY51, Body, check_body
+from .body import Body, check_body
 from .core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
 from . import planar
 from .core.taylor_tangent import DEFAULT_TOL as _TAYLOR_TANGENT_TOL
@@ -234,7 +234,7 @@ def orientation_from_seed(seed):
     return float(rng.uniform(0.0, _TWO_PI))
 
 
-def gali2(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
+def gali2(theta0, omega0, body, max_orbits=100, threshold=1e-12, seed=0,
           rtol=None, atol=None, method=DEFAULT_METHOD):
     """GALI(2) at successive aphelia of the planar spin, until it falls below a threshold.
 
@@ -297,7 +297,7 @@ def gali2(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
                       phi=phi)
 
 
-def tangent_map(theta0, omega0, n_orbits, body=HY51, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+def tangent_map(theta0, omega0, n_orbits, body, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
     """Jacobians of the aphelion map, d(theta_k, w_k)/d(theta_0, w_0), k = 1..n_orbits.
 
     Parameters
@@ -328,7 +328,7 @@ def tangent_map(theta0, omega0, n_orbits, body=HY51, rtol=DEFAULT_RTOL, atol=DEF
     return out
 
 
-def lyapunov_max(theta0, omega0, n_orbits, body=HY51, method="shadow", d0=1e-7,
+def lyapunov_max(theta0, omega0, n_orbits, body, method="shadow", d0=1e-7,
                  rtol=None, atol=None, return_series=False):
     """Maximal Lyapunov exponent of the planar spin, per orbit (natural log).
 
@@ -395,7 +395,7 @@ def lyapunov_max(theta0, omega0, n_orbits, body=HY51, method="shadow", d0=1e-7,
 
 # ------------------------------------------------------------ many initial conditions
 
-def gali2_count(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed=0,
+def gali2_count(theta0, omega0, body, max_orbits=100, threshold=1e-12, seed=0,
                 phi=None, rtol=None, atol=None, method=DEFAULT_METHOD):
     """Orbits for GALI(2) to fall below ``threshold`` (validated; no series kept).
 
@@ -426,18 +426,24 @@ def gali2_count(theta0, omega0, body=HY51, max_orbits=100, threshold=1e-12, seed
 
 
 def _task_body(task):
-    return Body(e=task["e"], period=task.get("period", HY51.period), sigma=task["sigma"])
+    # every task names its body's elements and its start (no 2006 HY51 default)
+    missing = [k for k in ("e", "period", "sigma", "theta0", "omega0") if k not in task]
+    if missing:
+        raise ValueError(f"a GALI(2) task must give {', '.join(missing)} (its body's e, period "
+                         f"(days) and sigma, and its start theta0 (rad), omega0 (n))")
+    return Body(e=task["e"], period=task["period"], sigma=task["sigma"])
 
 
 def count_task(task):
     """``gali2_count`` for one grid point, for ``run.ensemble.run_tasks`` (any executor).
 
-    ``task`` is a dict with ``sigma``, ``e`` and optionally ``period`` (days),
-    ``theta0``, ``omega0``, ``max_orbits``, ``threshold``, ``phi``, ``rtol``, ``atol``,
+    ``task`` is a dict with ``sigma``, ``e``, ``period`` (days), ``theta0`` (rad),
+    ``omega0`` (units of n) and optionally ``max_orbits``, ``threshold``, ``phi``, ``rtol``, ``atol``,
     ``method`` (default ``"dop853"``; tolerances not given take the method's defaults).
     Returns ``(count, value)``.
     """
-    return gali2_count(task.get("theta0", math.pi), task.get("omega0", 964.0), _task_body(task),
+    body = _task_body(task)
+    return gali2_count(task["theta0"], task["omega0"], body,
                        max_orbits=task.get("max_orbits", 100),
                        threshold=task.get("threshold", 1e-12), phi=task.get("phi", 0.0),
                        rtol=task.get("rtol"), atol=task.get("atol"),

@@ -50,7 +50,7 @@ import numpy as np
 from . import planar
 from ._validate import check_finite, check_n_orbits
 from .bisect import ray_boundary
-from .body import HY51, check_body
+from .body import check_body
 from .classify import classify
 from .core.dop853 import STATUS_OK, status_message
 from .core.track import peri_angle, track_kernel
@@ -158,7 +158,7 @@ def candidate_rotations(omega0, half_range=1.0, max_order=8):
     return [_fr_str(f) for f in sorted(seen)]
 
 
-def track(theta0, omega0, n_orbits, commensurabilities, *, body=HY51, kick=0.0,
+def track(theta0, omega0, n_orbits, commensurabilities, *, body, kick=0.0,
           kick_orbits=None, theta_ref=None, psi_max=math.pi / 2, omega_band=None,
           rtol=planar.DEFAULT_RTOL, atol=planar.DEFAULT_ATOL):
     """Follow an aphelion start orbit by orbit while it follows one of the resonances.
@@ -296,7 +296,7 @@ class Island:
                 "omega_band": self.omega_band, "psi_max": self.psi_max}
 
 
-def stays_in_island(theta0, omega0, island, n_orbits=200, *, body=HY51, kick=0.0,
+def stays_in_island(theta0, omega0, island, n_orbits=200, *, body, kick=0.0,
                     kick_orbits=None, check_orientation=True, rtol=planar.DEFAULT_RTOL,
                     atol=planar.DEFAULT_ATOL, return_track=False):
     """Does the aphelion start stay in ``island`` for ``n_orbits`` orbits?
@@ -374,7 +374,7 @@ def section_in_island(theta_ap, omega_ap, island, theta_peri=None, omega_peri=No
 # ----------------------------------------------------------------------------- centres
 
 
-def perihelion_angle(theta_a, omega_a, body=HY51, rtol=planar.DEFAULT_RTOL,
+def perihelion_angle(theta_a, omega_a, body, rtol=planar.DEFAULT_RTOL,
                      atol=planar.DEFAULT_ATOL):
     """Unwrapped angle (rad) and spin (n) at the first perihelion from an aphelion start."""
     theta_a = check_finite("theta_a", theta_a)
@@ -386,7 +386,7 @@ def perihelion_angle(theta_a, omega_a, body=HY51, rtol=planar.DEFAULT_RTOL,
     return float(th), float(w)
 
 
-def symmetric_center(theta_a, omega_guess, body=HY51, *, half_range=0.2, xtol=1e-10,
+def symmetric_center(theta_a, omega_guess, body, *, half_range=0.2, xtol=1e-10,
                      rtol=planar.DEFAULT_RTOL, atol=planar.DEFAULT_ATOL):
     """The symmetric periodic point (theta_a, omega*) nearest ``omega_guess``.
 
@@ -437,7 +437,7 @@ def symmetric_center(theta_a, omega_guess, body=HY51, *, half_range=0.2, xtol=1e
             "commensurability": _fr_str(fr), "trace": trace, "elliptic": abs(trace) < 2.0}
 
 
-def resonance_centre(c, body=HY51, *, half_range=0.2, rtol=planar.DEFAULT_RTOL,
+def resonance_centre(c, body, *, half_range=0.2, rtol=planar.DEFAULT_RTOL,
                      atol=planar.DEFAULT_ATOL):
     """The periodic centre of the κ:1 or κ:2 resonance a classification names.
 
@@ -491,7 +491,7 @@ def _one_orbit_trace(theta_a, w, body, rtol, atol, eps=1e-6):
 
 # ----------------------------------------------------------------------------- scans
 
-def scan_start(theta0, omega0, n_orbits, *, body=HY51, half_range=0.5, max_order=8,
+def scan_start(theta0, omega0, n_orbits, *, body, half_range=0.5, max_order=8,
                psi_max=math.pi / 4, keep_section=False, rtol=planar.DEFAULT_RTOL,
                atol=planar.DEFAULT_ATOL):
     """One start of a resonance scan: follow every p/q near ``omega0``, classify survivors.

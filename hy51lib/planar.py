@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from ._validate import check_choice, check_finite, check_n_orbits, check_tol
-from .body import HY51, check_body
+from .body import check_body
 from .core import kepler, taylor
 from .core.dop853 import STATUS_OK, status_message
 from .core.planar import (MAX_PHASE_PER_STEP, MAX_STEPS_PER_ORBIT, integrate_stops,
@@ -81,7 +81,7 @@ def _run(theta0, omega0, E_stops, body, rtol, atol, method="taylor"):
     return out
 
 
-def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=None, atol=None,
+def aphelion_section(theta0, omega0, n_orbits, body, rtol=None, atol=None,
                      perihelia=False, method="taylor"):
     """States at successive aphelia (and perihelia) by direct integration.
 
@@ -137,7 +137,7 @@ def aphelion_section(theta0, omega0, n_orbits, body=HY51, rtol=None, atol=None,
     return np.concatenate(([theta0], out[:, 0])), np.concatenate(([omega0], out[:, 1]))
 
 
-def orbit_dense(theta0, omega0, t, body=HY51, rtol=None, atol=None, method="taylor"):
+def orbit_dense(theta0, omega0, t, body, rtol=None, atol=None, method="taylor"):
     """theta and omega at chosen times within and after the first orbit, for plots.
 
     Parameters

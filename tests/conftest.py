@@ -26,9 +26,10 @@ def toy_table():
     physics): walks on it capture and wander within seconds."""
     import numpy as np
 
+    from hy51lib.body import HY51
     from hy51lib.maps.bspline import Table
     from hy51lib.maps.grid import Band, GridSpec
     spec = GridSpec((Band(0.0, 60.0, 0.5, 16), Band(50.0, 200.0, 1.0, 12)))
     return Table.from_function(spec, lambda W, P: (
         3.0 * np.exp(-W / 80.0) * np.sin(2 * P + 0.05 * W) - 0.002 * (W - 100.0),
-        0.05 * np.cos(2 * P) * np.exp(-W / 60.0)))
+        0.05 * np.cos(2 * P) * np.exp(-W / 60.0)), body=HY51)

@@ -73,3 +73,35 @@ def test_body_is_immutable_and_replace_revalidates():
     with pytest.raises(ValueError):
         HY51.replace(e=2.0)
     assert math.isclose(HY51_3D.replace(e=0.9).sigma, HY51_3D.sigma)
+
+
+def test_no_function_takes_2006_hy51_as_a_hidden_default():
+    # The body is a parameter: every function of the package that depends on it takes it
+    # without a default.  Only the two maps built for 2006 HY51 alone keep it: the
+    # authors' map (their grid and FITPACK fit are of that body) and the half-orbit map
+    # (its grids, maps.halforbit.GRIDS, are that body's).
+    import importlib
+    import inspect
+    import pkgutil
+
+    import hy51lib
+    from hy51lib.body import Body
+    own = ("hy51lib.maps.published", "hy51lib.maps.halforbit")
+    found = []
+    for info in pkgutil.walk_packages(hy51lib.__path__, "hy51lib."):
+        mod = importlib.import_module(info.name)
+        for name, obj in vars(mod).items():
+            members = [(name, obj)]
+            if inspect.isclass(obj):
+                members += [(f"{name}.{k}", getattr(obj, k)) for k, v in vars(obj).items()
+                            if isinstance(v, (classmethod, staticmethod)) or callable(v)]
+            for qual, f in members:
+                if not callable(f) or getattr(f, "__module__", None) != info.name:
+                    continue
+                try:
+                    params = inspect.signature(f).parameters.values()
+                except (TypeError, ValueError):
+                    continue
+                if any(isinstance(p.default, Body) for p in params):
+                    found.append(f"{info.name}.{qual}")
+    assert found and all(f.startswith(own) for f in found), found

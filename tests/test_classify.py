@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from hy51lib import classify, planar
+from hy51lib.body import HY51
 
 RNG = np.random.default_rng(11)
 
@@ -68,13 +69,13 @@ def test_bad_input():
     (math.pi / 2, 958.57923, "jumping sidewise", "1917:2"),
 ])
 def test_real_integrations(theta0, w0, label, comm):
-    th, om, tp, op = planar.aphelion_section(theta0, w0, 24, perihelia=True)
+    th, om, tp, op = planar.aphelion_section(theta0, w0, 24, perihelia=True, body=HY51)
     c = classify.classify(th, om, tp, op)
     assert c.label == label and c.commensurability == comm
 
 
 def test_real_chaotic_integration():
-    th, om = planar.aphelion_section(1.0, 500.0, 24)
+    th, om = planar.aphelion_section(1.0, 500.0, 24, body=HY51)
     assert classify.classify(th, om).kind == "chaotic"
 
 

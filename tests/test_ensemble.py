@@ -18,6 +18,7 @@ from hy51lib.fastmap import CaptureDetector
 
 TABLE_CODE = """
 import numpy as np
+from hy51lib import HY51
 from hy51lib.maps.bspline import Table
 from hy51lib.maps.grid import Band, GridSpec
 
@@ -25,7 +26,7 @@ def make_table():
     spec = GridSpec((Band(0.0, 60.0, 0.5, 16), Band(50.0, 200.0, 1.0, 12)))
     return Table.from_function(spec, lambda W, PH: (
         3.0 * np.exp(-W / 80.0) * np.sin(2 * PH + 0.05 * W) - 0.002 * (W - 100.0),
-        0.05 * np.cos(2 * PH) * np.exp(-W / 60.0)))
+        0.05 * np.cos(2 * PH) * np.exp(-W / 60.0)), HY51)
 """
 _ns = {}
 exec(TABLE_CODE, _ns)

@@ -161,7 +161,7 @@ def test_perihelia_and_aphelia_consistent():
 
 
 def test_zero_orbits():
-    ang, om = aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, 0)
+    ang, om = aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, 0, body=HY51_3D)
     assert ang.shape == (1, 3) and om.shape == (1, 3)
     assert np.allclose(ang[0], PAPER_ANGLES, atol=1e-15) and np.all(om[0] == PAPER_OMEGA)
 
@@ -178,37 +178,37 @@ def no_kernel(monkeypatch):
 
 def test_rejects_nonfinite_angles(no_kernel):
     with pytest.raises(ValueError, match="angles0 must be finite"):
-        aphelion_section_3d([0.0, float("nan"), 1.0], PAPER_OMEGA, 3)
+        aphelion_section_3d([0.0, float("nan"), 1.0], PAPER_OMEGA, 3, body=HY51_3D)
 
 
 def test_rejects_nonfinite_rates(no_kernel):
     with pytest.raises(ValueError, match="omega0 must be finite"):
-        aphelion_section_3d(PAPER_ANGLES, [0.0, 0.0, float("inf")], 3)
+        aphelion_section_3d(PAPER_ANGLES, [0.0, 0.0, float("inf")], 3, body=HY51_3D)
 
 
 def test_rejects_wrong_angle_shape(no_kernel):
     with pytest.raises(ValueError, match=r"angles0 must have shape \(3,\)"):
-        aphelion_section_3d([0.0, 1.0], PAPER_OMEGA, 3)
+        aphelion_section_3d([0.0, 1.0], PAPER_OMEGA, 3, body=HY51_3D)
 
 
 def test_rejects_wrong_rate_shape(no_kernel):
     with pytest.raises(ValueError, match=r"omega0 must have shape \(3,\)"):
-        aphelion_section_3d(PAPER_ANGLES, [[0.0, 0.0, 964.0]], 3)
+        aphelion_section_3d(PAPER_ANGLES, [[0.0, 0.0, 964.0]], 3, body=HY51_3D)
 
 
 def test_rejects_non_numeric_angles(no_kernel):
     with pytest.raises(ValueError, match="angles0 must be 3 finite real numbers"):
-        aphelion_section_3d(["a", "b", "c"], PAPER_OMEGA, 3)
+        aphelion_section_3d(["a", "b", "c"], PAPER_OMEGA, 3, body=HY51_3D)
 
 
 def test_rejects_negative_n_orbits(no_kernel):
     with pytest.raises(ValueError, match="n_orbits must be an integer >= 0"):
-        aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, -1)
+        aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, -1, body=HY51_3D)
 
 
 def test_rejects_non_integer_n_orbits(no_kernel):
     with pytest.raises(ValueError, match="n_orbits must be an integer >= 0"):
-        aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, 2.5)
+        aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, 2.5, body=HY51_3D)
 
 
 def test_rejects_body_without_moments(no_kernel):
@@ -223,17 +223,17 @@ def test_rejects_non_body(no_kernel):
 
 def test_rejects_bad_tolerance(no_kernel):
     with pytest.raises(ValueError, match=r"rtol must be in \[1e-16, 1e-3\]"):
-        aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, 3, rtol=0.1)
+        aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, 3, rtol=0.1, body=HY51_3D)
 
 
 def test_rejects_non_bool_torque(no_kernel):
     with pytest.raises(ValueError, match="torque must be True or False"):
-        aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, 3, torque="no")
+        aphelion_section_3d(PAPER_ANGLES, PAPER_OMEGA, 3, torque="no", body=HY51_3D)
 
 
 def test_rejects_zero_quaternion(no_kernel):
     with pytest.raises(ValueError, match="q0 must be finite and non-zero"):
-        quaternion_section([0.0, 0.0, 0.0, 0.0], PAPER_OMEGA, 3)
+        quaternion_section([0.0, 0.0, 0.0, 0.0], PAPER_OMEGA, 3, body=HY51_3D)
 
 
 def test_body_moments_other_body():

@@ -11,7 +11,12 @@ from hy51lib.maps.bspline import Table
 from hy51lib.maps.grid import Band, GridSpec
 
 
-synthetic = Table.from_function
+
+
+def synthetic(spec, f, body=HY51):
+    """A table of the kicks ``f`` on ``spec`` (synthetic, not physics: 2006 HY51 only
+    labels it)."""
+    return Table.from_function(spec, f, body)
 
 
 # A chaotic-looking synthetic map over two bands (values are not physics).

@@ -36,7 +36,7 @@ def _loglog_slope(series, k_min):
 @pytest.mark.parametrize("omega0", [500.0, 700.0])
 def test_chaotic_start_decays_at_twice_the_lyapunov_exponent(omega0):
     # theta = pi, omega = 500 n (and 700 n) lie in the chaotic sea of 2006 HY51.
-    r = gali.gali2(math.pi, omega0, max_orbits=100)
+    r = gali.gali2(math.pi, omega0, max_orbits=100, body=HY51)
     assert r.reached and r.count <= 10, r
     assert r.value < 1e-12 and r.series.size == r.count + 1
     # GALI(2) is followed below the threshold (threshold 0) down to the 1e-13 floor
@@ -45,9 +45,9 @@ def test_chaotic_start_decays_at_twice_the_lyapunov_exponent(omega0):
     # orbits: a chaotic orbit wanders in spin, so lambda is a finite-time quantity and
     # only the same stretch of orbit is comparable (a 200-orbit average differs by up
     # to 25 %).  Tolerance 20 %.
-    full = gali.gali2(math.pi, omega0, max_orbits=12, threshold=0.0)
+    full = gali.gali2(math.pi, omega0, max_orbits=12, threshold=0.0, body=HY51)
     rate, n_pts = _decay_rate(full.series)
-    lam = gali.lyapunov_max(math.pi, omega0, n_pts - 1, method="shadow")
+    lam = gali.lyapunov_max(math.pi, omega0, n_pts - 1, method="shadow", body=HY51)
     assert lam > 1.0
     assert abs(rate / (2.0 * lam) - 1.0) < 0.2, (rate, lam)
 
@@ -56,16 +56,16 @@ def test_tangent_and_shadow_lyapunov_estimates_agree():
     # Same trajectory (before integration errors separate them), two estimators:
     # the growth of a tangent vector and of a 1e-7 separation of two plain runs.
     for omega0 in (300.0, 500.0):
-        a = gali.lyapunov_max(math.pi, omega0, 10, method="shadow")
-        b = gali.lyapunov_max(math.pi, omega0, 10, method="tangent")
+        a = gali.lyapunov_max(math.pi, omega0, 10, method="shadow", body=HY51)
+        b = gali.lyapunov_max(math.pi, omega0, 10, method="tangent", body=HY51)
         assert abs(b / a - 1.0) < 0.15, (omega0, a, b)
 
 
 def test_renormalisation_does_not_change_the_index():
     # GALI(2) from the unnormalised tangent map (Jacobian of the aphelion map applied
     # to the initial pair) equals the renormalised series, orbit by orbit.
-    r = gali.gali2(math.pi, 500.0, max_orbits=3, threshold=0.0, seed=3)
-    J = gali.tangent_map(math.pi, 500.0, 3)
+    r = gali.gali2(math.pi, 500.0, max_orbits=3, threshold=0.0, seed=3, body=HY51)
+    J = gali.tangent_map(math.pi, 500.0, 3, body=HY51)
     W = np.array([[math.cos(r.phi), -math.sin(r.phi)], [math.sin(r.phi), math.cos(r.phi)]])
     for k, tol in ((1, 1e-8), (2, 1e-5), (3, 1e-2)):   # the last value is ~1e-12
         M = J[k - 1] @ W
@@ -78,7 +78,7 @@ def test_renormalisation_does_not_change_the_index():
 def test_964_start_stays_above_threshold_without_decay():
     # theta = pi, omega = 964 n is (within ~1e-4 n) the elliptic fixed point at the
     # centre of the 964:1 island: the tangent map is a rotation, GALI(2) oscillates.
-    r = gali.gali2(math.pi, 964.0, max_orbits=100)
+    r = gali.gali2(math.pi, 964.0, max_orbits=100, body=HY51)
     assert not r.reached and r.count == 100
     s = r.series
     assert s.min() > 1e-3, s.min()
@@ -89,7 +89,7 @@ def test_964_start_stays_above_threshold_without_decay():
 def test_964_island_off_centre_decays_as_k_to_minus_two():
     # Inside the island but 0.1 rad off its centre: a regular orbit with twist, so the
     # two deviation vectors align with the invariant curve and GALI(2) ~ k^-2.
-    r = gali.gali2(math.pi + 0.1, 964.0, max_orbits=200, threshold=1e-12)
+    r = gali.gali2(math.pi + 0.1, 964.0, max_orbits=200, threshold=1e-12, body=HY51)
     assert not r.reached
     assert r.series[100] > 1e-12
     slope = _loglog_slope(r.series, 10)
@@ -102,12 +102,12 @@ def test_964_island_off_centre_decays_as_k_to_minus_two():
                                             (1.0, 150.0)])
 def test_tangent_map_against_finite_differences(theta0, omega0):
     n_orb = 2
-    J = gali.tangent_map(theta0, omega0, n_orb)[-1]
+    J = gali.tangent_map(theta0, omega0, n_orb, body=HY51)[-1]
     eps = 1e-6
     fd = np.empty((2, 2))
     for c, d in enumerate(((1.0, 0.0), (0.0, 1.0))):
-        a = planar.aphelion_section(theta0 + eps * d[0], omega0 + eps * d[1], n_orb)
-        b = planar.aphelion_section(theta0 - eps * d[0], omega0 - eps * d[1], n_orb)
+        a = planar.aphelion_section(theta0 + eps * d[0], omega0 + eps * d[1], n_orb, body=HY51)
+        b = planar.aphelion_section(theta0 - eps * d[0], omega0 - eps * d[1], n_orb, body=HY51)
         fd[0, c] = (a[0][-1] - b[0][-1]) / (2 * eps)
         fd[1, c] = (a[1][-1] - b[1][-1]) / (2 * eps)
     err = np.abs(J - fd).max() / np.abs(J).max()
@@ -147,17 +147,17 @@ def test_low_level_kernel_matches_high_level_and_stops_early(method, kernel, tol
     p = gali.kernel_params(HY51)
     phi = gali.orientation_from_seed(7)
     st, count, g = getattr(gali, kernel)(math.pi, 500.0, p, 100, 1e-12, phi, tol, 1e-12)
-    r = gali.gali2(math.pi, 500.0, max_orbits=100, threshold=1e-12, seed=7, method=method)
+    r = gali.gali2(math.pi, 500.0, max_orbits=100, threshold=1e-12, seed=7, method=method, body=HY51)
     assert st == 0 and count == r.count and g == r.value
     assert count < 100 and g < 1e-12
-    assert gali.gali2_count(math.pi, 500.0, seed=7, method=method) == (count, g)
+    assert gali.gali2_count(math.pi, 500.0, seed=7, method=method, body=HY51) == (count, g)
     assert gali.DEFAULT_METHOD == "taylor" and gali.gali2(
-        math.pi, 500.0, max_orbits=100, threshold=1e-12, seed=7).value == (
+        math.pi, 500.0, max_orbits=100, threshold=1e-12, seed=7, body=HY51).value == (
         gali.gali2(math.pi, 500.0, max_orbits=100, threshold=1e-12, seed=7,
-                   method="taylor").value)
+                   method="taylor", body=HY51).value)
     # a different seed is a different (random) orientation, same verdict
-    assert gali.gali2(math.pi, 500.0, seed=8).phi != r.phi
-    assert gali.gali2(math.pi, 500.0, seed=8).reached
+    assert gali.gali2(math.pi, 500.0, seed=8, body=HY51).phi != r.phi
+    assert gali.gali2(math.pi, 500.0, seed=8, body=HY51).reached
 
 
 def test_kernel_runs_in_threads():
@@ -174,8 +174,10 @@ def test_kernel_runs_in_threads():
 
 
 def test_count_task_and_bisection():
-    base = dict(e=HY51.e, theta0=math.pi, omega0=964.0, max_orbits=100, threshold=1e-12,
-                phi=0.0)
+    base = dict(e=HY51.e, period=HY51.period, theta0=math.pi, omega0=964.0, max_orbits=100,
+                threshold=1e-12, phi=0.0)
+    with pytest.raises(ValueError, match="period"):               # no 2006 HY51 default
+        gali.count_task({k: v for k, v in dict(base, sigma=0.2).items() if k != "period"})
     assert gali.count_task(dict(base, sigma=0.2))[0] == 100       # HY51: stable
     assert gali.count_task(dict(base, sigma=0.3))[0] < 100        # well past the boundary
     b = gali.bisect_task(dict(base, lo=0.2, hi=0.3, count_lo=100, n_steps=2))
@@ -226,7 +228,7 @@ def test_standard_map_chaotic_rate_is_twice_lyapunov():
     (dict(body="HY51"), "body"),
 ])
 def test_bad_input_names_the_parameter(kwargs, name):
-    args = dict(theta0=math.pi, omega0=964.0)
+    args = dict(theta0=math.pi, omega0=964.0, body=HY51)
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         gali.gali2(**args)
@@ -234,11 +236,11 @@ def test_bad_input_names_the_parameter(kwargs, name):
 
 def test_bad_input_other_entry_points():
     with pytest.raises(ValueError, match="method"):
-        gali.lyapunov_max(math.pi, 500.0, 10, method="qr")
+        gali.lyapunov_max(math.pi, 500.0, 10, method="qr", body=HY51)
     with pytest.raises(ValueError, match="d0"):
-        gali.lyapunov_max(math.pi, 500.0, 10, d0=0.0)
+        gali.lyapunov_max(math.pi, 500.0, 10, d0=0.0, body=HY51)
     with pytest.raises(ValueError, match="n_orbits"):
-        gali.tangent_map(math.pi, 500.0, 0)
+        gali.tangent_map(math.pi, 500.0, 0, body=HY51)
     with pytest.raises(ValueError, match="K"):
         gali.standard_map_gali2(0.0, 0.0, -1.0, 10)
     with pytest.raises(ValueError, match="n_iter"):
@@ -248,4 +250,4 @@ def test_bad_input_other_entry_points():
     with pytest.raises(ValueError, match="lo, hi"):
         gali.bisect_task(dict(lo=0.3, hi=0.2, e=0.9))
     with pytest.raises(ValueError, match="phi"):
-        gali.gali2_count(math.pi, 964.0, phi=float("inf"))
+        gali.gali2_count(math.pi, 964.0, phi=float("inf"), body=HY51)

@@ -9,7 +9,7 @@ from hy51lib import HY51, catalogue, islands, planar
 
 @pytest.fixture(scope="module")
 def centre964():
-    return islands.symmetric_center(0.0, 964.0)
+    return islands.symmetric_center(0.0, 964.0, body=HY51)
 
 
 @pytest.fixture(scope="module")
@@ -33,44 +33,44 @@ def test_symmetric_center_is_a_periodic_point(centre964):
 
 
 def test_symmetric_center_sidewise_half_integer():
-    c = islands.symmetric_center(math.pi / 2, 963.5)
+    c = islands.symmetric_center(math.pi / 2, 963.5, body=HY51)
     assert c["commensurability"] == "1927:2" and c["elliptic"]
     assert abs(c["omega"] - 963.5) < 1e-3
 
 
 def test_symmetric_center_validation():
     with pytest.raises(ValueError, match="0 or pi/2"):
-        islands.symmetric_center(0.3, 964.0)
+        islands.symmetric_center(0.3, 964.0, body=HY51)
     with pytest.raises(ValueError, match="half_range"):
-        islands.symmetric_center(0.0, 964.0, half_range=0.3)
+        islands.symmetric_center(0.0, 964.0, half_range=0.3, body=HY51)
 
 
 # ----------------------------------------------------------------------------- tracking
 
 def test_track_matches_aphelion_section():
-    th, om = planar.aphelion_section(0.1, 964.05, 5)
-    tr = islands.track(0.1, 964.05, 5, ["964:1"], omega_band=(960.0, 970.0), psi_max=math.pi)
+    th, om = planar.aphelion_section(0.1, 964.05, 5, body=HY51)
+    tr = islands.track(0.1, 964.05, 5, ["964:1"], omega_band=(960.0, 970.0), psi_max=math.pi, body=HY51)
     assert tr.survived and tr.n_done == 5 and tr.alive == ("964:1",)
     np.testing.assert_allclose(tr.theta_ap, th, rtol=0, atol=1e-7)
     np.testing.assert_allclose(tr.omega_ap, om, rtol=0, atol=1e-9)
     # The kicked path (two integrations per orbit) with a negligible kick agrees too.
     tk = islands.track(0.1, 964.05, 5, ["964:1"], omega_band=(960.0, 970.0), psi_max=math.pi,
-                       kick=1e-300)
+                       kick=1e-300, body=HY51)
     np.testing.assert_allclose(tk.omega_ap, om, rtol=0, atol=1e-8)
     np.testing.assert_allclose(tk.theta_ap, th, rtol=0, atol=1e-6)
 
 
 def test_track_early_exit_reasons():
-    tr = islands.track(math.pi / 2, 964.0, 50, ["964:1"], theta_ref=0.0)
+    tr = islands.track(math.pi / 2, 964.0, 50, ["964:1"], theta_ref=0.0, body=HY51)
     assert not tr.survived and tr.n_done < 5 and "slipped" in tr.reason
-    tr = islands.track(0.0, 964.0, 50, ["964:1"], omega_band=(964.5, 965.0))
+    tr = islands.track(0.0, 964.0, 50, ["964:1"], omega_band=(964.5, 965.0), body=HY51)
     assert not tr.survived and tr.n_done == 0 and "band" in tr.reason
 
 
 def test_kick_changes_the_spin_at_perihelion():
     # One orbit, kick only at the first perihelion: the perihelion record shows it.
-    a = islands.track(0.0, 964.0, 1, ["964:1"], psi_max=math.pi)
-    b = islands.track(0.0, 964.0, 1, ["964:1"], psi_max=math.pi, kick=0.01)
+    a = islands.track(0.0, 964.0, 1, ["964:1"], psi_max=math.pi, body=HY51)
+    b = islands.track(0.0, 964.0, 1, ["964:1"], psi_max=math.pi, kick=0.01, body=HY51)
     assert b.omega_peri[0] - a.omega_peri[0] == pytest.approx(0.01, abs=1e-9)
     assert b.omega_ap[1] != pytest.approx(a.omega_ap[1], abs=1e-6)
 
@@ -78,7 +78,7 @@ def test_kick_changes_the_spin_at_perihelion():
 # ----------------------------------------------------------------------------- stay test
 
 def test_stays_true_in_the_964_island(isl964):
-    ok, tr, cl = islands.stays_in_island(0.0, 964.0, isl964, 200, return_track=True)
+    ok, tr, cl = islands.stays_in_island(0.0, 964.0, isl964, 200, return_track=True, body=HY51)
     assert ok and tr.n_done == 200
     assert cl.label == "regular aligned" and cl.commensurability == "964:1"
     # The same verdict from the section alone.
@@ -87,24 +87,24 @@ def test_stays_true_in_the_964_island(isl964):
 
 
 def test_stays_false_outside(isl964):
-    assert not islands.stays_in_island(0.0, 965.5, isl964, 200)          # another spin
-    ok, tr, _ = islands.stays_in_island(math.pi / 2, 964.0, isl964, 200, return_track=True)
+    assert not islands.stays_in_island(0.0, 965.5, isl964, 200, body=HY51)          # another spin
+    ok, tr, _ = islands.stays_in_island(math.pi / 2, 964.0, isl964, 200, return_track=True, body=HY51)
     assert not ok and tr.n_done < 10                                     # early exit
     # An island wrongly declared sidewise rejects the aligned orbit.
     wrong = islands.Island("964:1", 0.0, isl964.omega_c, orientation="sidewise")
-    assert not islands.stays_in_island(0.0, 964.0, wrong, 40)
+    assert not islands.stays_in_island(0.0, 964.0, wrong, 40, body=HY51)
 
 
 def test_zero_kick_stays_big_kick_escapes(isl964):
     assert islands.stays_in_island(0.0, isl964.omega_c, isl964, 60, kick=0.0,
-                                   check_orientation=False)
+                                   check_orientation=False, body=HY51)
     ok, tr, _ = islands.stays_in_island(0.0, isl964.omega_c, isl964, 60, kick=0.5,
-                                        check_orientation=False, return_track=True)
+                                        check_orientation=False, return_track=True, body=HY51)
     assert not ok and tr.n_done < 10
 
 
 def test_section_in_island_rejects_a_slip(isl964):
-    th, om = planar.aphelion_section(0.0, isl964.omega_c, 10)
+    th, om = planar.aphelion_section(0.0, isl964.omega_c, 10, body=HY51)
     assert islands.section_in_island(th, om, isl964)
     # Half a turn ahead during orbits 5-6 only: invisible mod pi and in the mean spin,
     # so only the resonant-angle test can catch it.
@@ -126,9 +126,9 @@ def test_candidate_rotations():
 
 
 def test_scan_start_names_the_resonances():
-    r = islands.scan_start(0.0, 964.0, 24)
+    r = islands.scan_start(0.0, 964.0, 24, body=HY51)
     assert r["stable"] and r["label"] == "regular aligned" and r["commensurability"] == "964:1"
-    r = islands.scan_start(math.pi / 2, 964.0, 24)                   # the 964:1 saddle
+    r = islands.scan_start(math.pi / 2, 964.0, 24, body=HY51)                   # the 964:1 saddle
     assert not r["stable"] and r["n_done"] < 24
 
 
@@ -198,19 +198,19 @@ def test_validation_errors(isl964):
     with pytest.raises(ValueError, match="omega_band"):
         islands.Island("964:1", 0.0, 964.0, omega_band=0.0)
     with pytest.raises(ValueError, match="n_orbits"):
-        islands.track(0.0, 964.0, 0, ["964:1"])
+        islands.track(0.0, 964.0, 0, ["964:1"], body=HY51)
     with pytest.raises(ValueError, match="psi_max"):
-        islands.track(0.0, 964.0, 5, ["964:1"], psi_max=4.0)
+        islands.track(0.0, 964.0, 5, ["964:1"], psi_max=4.0, body=HY51)
     with pytest.raises(ValueError, match="omega_band"):
-        islands.track(0.0, 964.0, 5, ["964:1"], omega_band=(965.0, 963.0))
+        islands.track(0.0, 964.0, 5, ["964:1"], omega_band=(965.0, 963.0), body=HY51)
     with pytest.raises(ValueError, match="commensurability"):
-        islands.track(0.0, 964.0, 5, [])
+        islands.track(0.0, 964.0, 5, [], body=HY51)
     with pytest.raises(ValueError, match="finite"):
-        islands.track(float("nan"), 964.0, 5, ["964:1"])
+        islands.track(float("nan"), 964.0, 5, ["964:1"], body=HY51)
     with pytest.raises(ValueError, match="n_orbits"):
-        islands.stays_in_island(0.0, 964.0, isl964, 3)
+        islands.stays_in_island(0.0, 964.0, isl964, 3, body=HY51)
     with pytest.raises(ValueError, match="Island"):
-        islands.stays_in_island(0.0, 964.0, "964:1", 10)
+        islands.stays_in_island(0.0, 964.0, "964:1", 10, body=HY51)
     with pytest.raises(ValueError, match="half_range"):
         islands.candidate_rotations(964.0, 0.0)
     with pytest.raises(ValueError, match="axis"):
@@ -265,7 +265,7 @@ def test_a_quasi_periodic_start_is_no_island():
     """A start that survives tracking near 1010:1 with no p/q lock (mean spin 1009.9969 n,
     3e-3 n off) and an invariant curve by frequency analysis is quasi-periodic: regular
     motion, but no resonance's island, so a scan does not catalogue it."""
-    r = islands.scan_start(0.0, 1009.8, 64)
+    r = islands.scan_start(0.0, 1009.8, 64, body=HY51)
     assert r["survived"] and r["kind"] == "quasi-periodic" and not r["stable"]
-    r = islands.scan_start(0.0, 1010.0, 64)              # the 1010:1 centre itself
+    r = islands.scan_start(0.0, 1010.0, 64, body=HY51)              # the 1010:1 centre itself
     assert r["kind"] == "regular" and r["stable"] and r["commensurability"] == "1010:1"

@@ -37,7 +37,7 @@ def test_table_on_huge_pages_walks_bit_for_bit_as_on_ordinary_memory():
     of 2e4 orbits end at the very same states as on an ordinary copy of them."""
     spec = GridSpec((Band(0.0, 1000.0, 0.1, 32),))
     t = Table.from_function(spec, lambda W, P: (2.5 * np.sin(2 * P + 0.01 * W)
-                                                - 0.001 * (W - 500.0), 0.3 * np.cos(2 * P)))
+                                                - 0.001 * (W - 500.0), 0.3 * np.cos(2 * P)), body=HY51)
     assert t.packed.nbytes > 2 * HUGE_PAGE
     if THP:
         assert t.packed.ctypes.data % HUGE_PAGE == 0

@@ -25,14 +25,14 @@ def test_prose_does_not_change_the_key_code_does(tmp_path):
 _PROBE = """
 import math, sys
 import numpy as np
-from hy51lib import fastmap, planar
+from hy51lib import HY51, fastmap, planar
 from hy51lib.core import bspline, planar as cp
 from hy51lib.maps.bspline import Table
 from hy51lib.maps.grid import Band, GridSpec
 t = Table.from_function(GridSpec((Band(0.0, 20.0, 1.0, 8),)),
-                        lambda W, P: (0.1 * np.sin(2 * P) + 0 * W, 0 * W))
+                        lambda W, P: (0.1 * np.sin(2 * P) + 0 * W, 0 * W), HY51)
 fastmap.walk_many(t, [0.1], [10.0], 5)
-planar.aphelion_section(math.pi, 10.0, 1, method="dop853")
+planar.aphelion_section(math.pi, 10.0, 1, HY51, method="dop853")
 print(len(bspline.bspline_walk.stats.cache_misses), len(cp._dop853_planar.stats.cache_misses))
 """
 

@@ -17,7 +17,7 @@ STATES = [(2.1, -2000.0), (0.4, -964.0), (1.3, -150.0), (2.9, -3.0), (0.0, 0.0),
 @pytest.mark.parametrize("theta0, w0", STATES)
 def test_one_orbit_against_heyoka(heyoka_planar, theta0, w0, method):
     # at each method's default tolerance
-    th, om = planar.aphelion_section(theta0, w0, 1, method=method)
+    th, om = planar.aphelion_section(theta0, w0, 1, method=method, body=HY51)
     th_ref, om_ref = heyoka_planar(theta0, w0)
     assert abs(om[-1] - om_ref) < 1e-7, (om[-1], om_ref)
     assert abs(th[-1] - th_ref) < 1e-6, (th[-1], th_ref)
@@ -53,7 +53,7 @@ def _scipy_time_domain(theta0, w0, body, rtol=1e-13):
 @pytest.mark.slow
 @pytest.mark.parametrize("theta0, w0", [(0.8, 30.0), (math.pi, 964.0)])
 def test_one_orbit_against_scipy_dop853_in_time(theta0, w0):
-    th, om = planar.aphelion_section(theta0, w0, 1)
+    th, om = planar.aphelion_section(theta0, w0, 1, body=HY51)
     th_ref, om_ref = _scipy_time_domain(theta0, w0, HY51)
     assert abs(om[-1] - om_ref) < 2e-8
     assert abs(th[-1] - th_ref) < 2e-7
@@ -64,8 +64,8 @@ def test_time_reversal_symmetry(method):
     # phi(t) = -theta(-t) solves the same equation: from (-theta1, omega1) at -T/2 the
     # body reaches (-theta0, omega0) at +T/2.
     theta0, w0 = 0.37, 300.0
-    th, om = planar.aphelion_section(theta0, w0, 1, method=method)
-    th2, om2 = planar.aphelion_section(-th[-1], om[-1], 1, method=method)
+    th, om = planar.aphelion_section(theta0, w0, 1, method=method, body=HY51)
+    th2, om2 = planar.aphelion_section(-th[-1], om[-1], 1, method=method, body=HY51)
     assert om2[-1] == pytest.approx(w0, abs=1e-8)
     assert th2[-1] == pytest.approx(-theta0, abs=1e-7)
 
@@ -83,8 +83,8 @@ def test_free_rotation_without_torque(kernel):
 
 
 def test_methods_agree_over_twenty_orbits():
-    a = planar.aphelion_section(0.3, 1203.37, 20)
-    b = planar.aphelion_section(0.3, 1203.37, 20, method="dop853", rtol=1e-13, atol=1e-13)
+    a = planar.aphelion_section(0.3, 1203.37, 20, body=HY51)
+    b = planar.aphelion_section(0.3, 1203.37, 20, method="dop853", rtol=1e-13, atol=1e-13, body=HY51)
     assert np.max(np.abs(a[1] - b[1])) < 2e-8
     assert np.max(np.abs(a[0] - b[0])) < 1e-6
 
@@ -96,9 +96,9 @@ def test_integrator_version_names_both_kernels():
 
 @pytest.mark.parametrize("method", planar.METHODS)
 def test_perihelia_do_not_change_the_aphelia(method):
-    th, om = planar.aphelion_section(math.pi, 964.0, 4, method=method)
+    th, om = planar.aphelion_section(math.pi, 964.0, 4, method=method, body=HY51)
     th2, om2, thp, omp = planar.aphelion_section(math.pi, 964.0, 4, perihelia=True,
-                                                 method=method)
+                                                 method=method, body=HY51)
     assert thp.shape == (4,) and th2.shape == (5,)
     assert np.allclose(om, om2, atol=1e-8) and np.allclose(th, th2, atol=1e-7)
     # the perihelion state of orbit 0 is the one reached by a dense run at t = 0
@@ -109,8 +109,8 @@ def test_perihelia_do_not_change_the_aphelia(method):
 
 def test_orbit_dense_hits_the_aphelion():
     t = np.array([-10.0, 0.0, 10.0, HY51.T / 2])
-    th, om = planar.orbit_dense(0.3, 964.0, t)
-    tha, oma, thp, omp = planar.aphelion_section(0.3, 964.0, 1, perihelia=True)
+    th, om = planar.orbit_dense(0.3, 964.0, t, body=HY51)
+    tha, oma, thp, omp = planar.aphelion_section(0.3, 964.0, 1, perihelia=True, body=HY51)
     assert om[-1] == pytest.approx(oma[-1], abs=1e-8)
     assert om[1] == pytest.approx(omp[0], abs=1e-8)
     assert th[1] == pytest.approx(thp[0], abs=1e-7)
@@ -144,7 +144,7 @@ def test_bad_input_raises_before_compiled_code(monkeypatch, kw, word):
         raise AssertionError("compiled code ran before validation")
     monkeypatch.setattr(planar, "integrate_stops", boom)
     monkeypatch.setattr(planar, "integrate_stops_dop853", boom)
-    args = dict(theta0=0.0, omega0=964.0, n_orbits=3)
+    args = dict(theta0=0.0, omega0=964.0, n_orbits=3, body=HY51)
     args.update(kw)
     with pytest.raises(ValueError) as exc:
         planar.aphelion_section(**args)
@@ -158,5 +158,5 @@ def test_bad_body_raises(kw):
 
 
 def test_zero_orbits():
-    th, om = planar.aphelion_section(1.0, 2.0, 0)
+    th, om = planar.aphelion_section(1.0, 2.0, 0, body=HY51)
     assert th.tolist() == [1.0] and om.tolist() == [2.0]

@@ -11,7 +11,12 @@ from hy51lib.fastmap import CaptureDetector
 from hy51lib.maps.bspline import Table
 from hy51lib.maps.grid import Band, GridSpec
 
-synthetic = Table.from_function
+
+
+def synthetic(spec, f, body=HY51):
+    """A table of the kicks ``f`` on ``spec`` (synthetic, not physics: 2006 HY51 only
+    labels it)."""
+    return Table.from_function(spec, f, body)
 
 # A table made from a known generating function G(φ, P) (so that it is exactly
 # symplectic, as the physical table is to its integration error): w = P + G_φ,
@@ -282,10 +287,10 @@ def test_accuracy_against_direct_integration(table964):
 
 def _paper_table():
     d = os.environ.get("HY51_TABLE_CACHE")
-    path = bspline.table_path("paper", cache_dir=d)
+    path = bspline.table_path("paper", cache_dir=d, body=HY51)
     if not path.exists():
         pytest.skip(f"paper table not cached at {path} (set HY51_TABLE_CACHE)")
-    return bspline.load_or_build(mode="paper", cache_dir=path.parent, verbose=False)
+    return bspline.load_or_build(mode="paper", cache_dir=path.parent, verbose=False, body=HY51)
 
 
 def test_paper_accuracy_above_800n():

@@ -10,7 +10,12 @@ from hy51lib.maps.bspline import Table
 from hy51lib.maps.grid import Band, GridSpec
 
 
-synthetic = Table.from_function
+
+
+def synthetic(spec, f, body=HY51):
+    """A table of the kicks ``f`` on ``spec`` (synthetic, not physics: 2006 HY51 only
+    labels it)."""
+    return Table.from_function(spec, f, body)
 
 
 def smooth(W, PH):
@@ -131,7 +136,7 @@ def test_subsample_and_pickle():
 def test_definitions_by_direct_integration():
     """dω and δφ of the table are those of docs/physics.md, and π-periodic in φ."""
     w, phi = 964.0, 0.8
-    dw, dp = diagnostics.direct([w, w], [phi, phi + math.pi])
+    dw, dp = diagnostics.direct([w, w], [phi, phi + math.pi], body=HY51)
     p = planar.kernel_params(HY51)
     th0 = phi - math.pi * w
     th1, w1, st = planar.one_orbit(th0, w, p, 1e-12, 1e-12, 10_000_000)

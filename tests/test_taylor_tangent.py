@@ -226,24 +226,24 @@ def test_status_codes():
 def test_gali_decays_exponentially_on_a_chaotic_orbit():
     # As tests/test_gali.py for DOP853: rate of the decay = 2 lambda (lambda from two
     # plain trajectories, no tangent equations), within 20 %.
-    r = gali.gali2(math.pi, 500.0, max_orbits=100, method="taylor")
+    r = gali.gali2(math.pi, 500.0, max_orbits=100, method="taylor", body=HY51)
     assert r.reached and r.count <= 10 and r.value < 1e-12
-    full = gali.gali2(math.pi, 500.0, max_orbits=12, threshold=0.0, method="taylor")
+    full = gali.gali2(math.pi, 500.0, max_orbits=12, threshold=0.0, method="taylor", body=HY51)
     k = np.arange(full.series.size)
     m = full.series > 1e-13
     assert m.sum() >= 3
     rate = -np.polyfit(k[m], np.log(full.series[m]), 1)[0]
-    lam = gali.lyapunov_max(math.pi, 500.0, int(m.sum()) - 1, method="shadow")
+    lam = gali.lyapunov_max(math.pi, 500.0, int(m.sum()) - 1, method="shadow", body=HY51)
     assert lam > 1.0 and abs(rate / (2.0 * lam) - 1.0) < 0.2, (rate, lam)
 
 
 def test_gali_bounded_at_the_island_centre_and_power_law_off_it():
-    r = gali.gali2(math.pi, 964.0, max_orbits=100, method="taylor")
+    r = gali.gali2(math.pi, 964.0, max_orbits=100, method="taylor", body=HY51)
     assert not r.reached and r.count == 100
     k = np.arange(r.series.size)
     assert r.series.min() > 1e-3
     assert abs(np.polyfit(np.log(k[10:]), np.log(r.series[10:]), 1)[0]) < 0.5
-    off = gali.gali2(math.pi + 0.1, 964.0, max_orbits=200, method="taylor")
+    off = gali.gali2(math.pi + 0.1, 964.0, max_orbits=200, method="taylor", body=HY51)
     assert not off.reached
     k = np.arange(off.series.size)
     slope = np.polyfit(np.log(k[10:]), np.log(off.series[10:]), 1)[0]
@@ -256,11 +256,11 @@ def test_gali_series_agrees_with_dop853():
     # 1e-12 to ~1e-3 relative (measured 1e-3 at 7.5e-13; the DOP853 tangent error at
     # rtol 1e-12, amplified); below ~1e-14 both are at the rounding floor of the
     # determinant of two nearly parallel unit vectors and are not compared.
-    a = gali.gali2(math.pi, 964.0, max_orbits=30, method="taylor", seed=3)
-    b = gali.gali2(math.pi, 964.0, max_orbits=30, method="dop853", seed=3)
+    a = gali.gali2(math.pi, 964.0, max_orbits=30, method="taylor", seed=3, body=HY51)
+    b = gali.gali2(math.pi, 964.0, max_orbits=30, method="dop853", seed=3, body=HY51)
     np.testing.assert_allclose(a.series, b.series, rtol=1e-6)
-    a = gali.gali2(math.pi, 500.0, max_orbits=5, threshold=0.0, method="taylor", seed=3)
-    b = gali.gali2(math.pi, 500.0, max_orbits=5, threshold=0.0, method="dop853", seed=3)
+    a = gali.gali2(math.pi, 500.0, max_orbits=5, threshold=0.0, method="taylor", seed=3, body=HY51)
+    b = gali.gali2(math.pi, 500.0, max_orbits=5, threshold=0.0, method="dop853", seed=3, body=HY51)
     m = b.series > 1e-13
     assert m.sum() >= 4 and b.series[m].min() < 1e-12
     np.testing.assert_allclose(a.series[m], b.series[m], rtol=1e-2)
@@ -290,8 +290,8 @@ def test_counts_to_threshold_agree_with_dop853(sigma, e):
 
 def test_the_default_is_named_and_dop853_stays_reachable():
     # the default method is the one gali.DEFAULT_METHOD names, at every level
-    r0 = gali.gali2(math.pi, 500.0, max_orbits=20, seed=2)
-    r1 = gali.gali2(math.pi, 500.0, max_orbits=20, seed=2, method=gali.DEFAULT_METHOD)
+    r0 = gali.gali2(math.pi, 500.0, max_orbits=20, seed=2, body=HY51)
+    r1 = gali.gali2(math.pi, 500.0, max_orbits=20, seed=2, method=gali.DEFAULT_METHOD, body=HY51)
     assert gali.DEFAULT_METHOD == "taylor"
     assert np.array_equal(r0.series, r1.series) and r0.n_steps == r1.n_steps
     assert gali.kernel_version() == gali.kernel_version("taylor") == gali.TAYLOR_KERNEL_VERSION
@@ -299,30 +299,32 @@ def test_the_default_is_named_and_dop853_stays_reachable():
     assert taylor.TAYLOR_VERSION in gali.TAYLOR_KERNEL_VERSION
     # the DOP853 path: its high level is its low-level kernel, and its count task too
     r2 = gali.gali2(math.pi, 500.0, max_orbits=20, seed=2, method="dop853",
-                    rtol=gali.DEFAULT_RTOL, atol=gali.DEFAULT_ATOL)
+                    rtol=gali.DEFAULT_RTOL, atol=gali.DEFAULT_ATOL, body=HY51)
     st, count, g = gali.gali2_orbits(math.pi, 500.0, P, 20, 1e-12, r2.phi,
                                      gali.DEFAULT_RTOL, gali.DEFAULT_ATOL)
     assert (count, g) == (r2.count, r2.value)
-    assert gali.count_task(dict(sigma=0.2, e=HY51.e, phi=r2.phi, max_orbits=5,
+    assert gali.count_task(dict(sigma=0.2, e=HY51.e, period=HY51.period, theta0=math.pi,
+                                omega0=964.0, phi=r2.phi, max_orbits=5,
                                 method="dop853")) == \
-        gali.gali2_count(math.pi, 964.0, max_orbits=5, phi=r2.phi, method="dop853")
+        gali.gali2_count(math.pi, 964.0, max_orbits=5, phi=r2.phi, method="dop853", body=HY51)
     # two methods, one trajectory: their GALI(2) series agree where both are resolved
     assert np.allclose(r0.series[:3], r2.series[:3], rtol=1e-5)
 
 
 def test_taylor_levels_agree():
-    r = gali.gali2(math.pi, 500.0, max_orbits=100, seed=7, method="taylor")
+    r = gali.gali2(math.pi, 500.0, max_orbits=100, seed=7, method="taylor", body=HY51)
     st, count, g = gali.gali2_orbits_taylor(math.pi, 500.0, P, 100, 1e-12, r.phi,
                                             gali.TAYLOR_TOL, 0.0)
     assert st == 0 and (count, g) == (r.count, r.value)
-    assert gali.gali2_count(math.pi, 500.0, seed=7, method="taylor") == (count, g)
-    assert gali.count_task(dict(sigma=HY51.sigma, e=HY51.e, omega0=500.0, phi=r.phi,
+    assert gali.gali2_count(math.pi, 500.0, seed=7, method="taylor", body=HY51) == (count, g)
+    assert gali.count_task(dict(sigma=HY51.sigma, e=HY51.e, period=HY51.period,
+                                theta0=math.pi, omega0=500.0, phi=r.phi,
                                 method="taylor")) == (count, g)
     assert r.n_steps > 0
 
 
 def test_bad_method():
     with pytest.raises(ValueError, match="method"):
-        gali.gali2(math.pi, 964.0, method="rk4")
+        gali.gali2(math.pi, 964.0, method="rk4", body=HY51)
     with pytest.raises(ValueError, match="method"):
-        gali.gali2_count(math.pi, 964.0, method="taylor2")
+        gali.gali2_count(math.pi, 964.0, method="taylor2", body=HY51)

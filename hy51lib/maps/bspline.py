@@ -50,7 +50,7 @@ import numpy as np
 
 from .. import planar
 from .._memory import on_huge_pages
-from ..body import HY51, Body, check_body
+from ..body import Body, check_body
 from ..core.bspline import (HEADER, bspline_replay, bspline_walk, coefficients, eval_many,
                             fill_row)
 from ..core.dop853 import INTEGRATOR_VERSION, STATUS_OK, status_message
@@ -170,7 +170,7 @@ class Table(FastMap):
         return dw.reshape(shape), dp.reshape(shape)
 
     @classmethod
-    def from_function(cls, spec: GridSpec, f, body: Body = HY51):
+    def from_function(cls, spec: GridSpec, f, body: Body):
         """A table of values given by a function instead of integrations (analytic
         test maps, other models).
 
@@ -231,7 +231,7 @@ def _table_key(spec, body):
             "spec": spec.key(), "integrator": INTEGRATOR_VERSION}
 
 
-def table_path(spec_or_mode="paper", body=HY51, cache_dir=None) -> Path:
+def table_path(spec_or_mode, body, cache_dir=None) -> Path:
     """The cache file of a table (``.cache/<mode>/tables/`` by default; a mode's table
     is on the body's grid, ``grid.grid_for``)."""
     spec, mode = _resolve(spec_or_mode, body)
@@ -287,7 +287,7 @@ def _reusable_rows(table, spec, body):
     return out
 
 
-def build(spec_or_mode="paper", body=HY51, *, n_workers=None, executor=None,
+def build(spec_or_mode, body, *, n_workers=None, executor=None,
           checkpoint_dir=None, progress=True, reuse=None):
     """Tabulate by direct integration (no caching of the result; see ``load_or_build``).
 
@@ -373,7 +373,7 @@ def _read(path):
         "key", _table_key(spec, body))
 
 
-def load_or_build(body=HY51, mode="paper", *, spec=None, cache_dir=None, n_workers=None,
+def load_or_build(body, mode="paper", *, spec=None, cache_dir=None, n_workers=None,
                   executor=None, progress=True, verbose=True, reuse=None):
     """The B-spline table of a mode, from the cache or built (and cached) by direct
     integration (``maps.cache``).

@@ -13,14 +13,14 @@ import math
 import numpy as np
 
 from .. import planar
-from ..body import HY51, check_body
+from ..body import check_body
 from ..core.bspline import direct_many
 from ..core.dop853 import STATUS_OK, status_message
 
 __all__ = ["direct", "fidelity", "map_jacobian_det", "area_error"]
 
 
-def direct(omega, phi, body=HY51, rtol=1e-12, atol=1e-12, n_workers=None):
+def direct(omega, phi, body, rtol=1e-12, atol=1e-12, n_workers=None):
     """dω and δφ at arbitrary points by fresh direct integration (threads, nogil).
 
     Returns

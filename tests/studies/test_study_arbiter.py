@@ -84,7 +84,7 @@ def _toy_case(cache):
     from hy51lib.maps.bspline import Table
     from hy51lib.maps.grid import Band, GridSpec
     m = Table.from_function(GridSpec((Band(950.0, 980.0, 0.5, 8),)),
-                            lambda W, PH: (0.01 * np.sin(2 * PH), 0.0 * W))
+                            lambda W, PH: (0.01 * np.sin(2 * PH), 0.0 * W), body=HY51)
     walks = {"reason": np.array(["captured", "max_orbits", "captured"]),
              "theta": np.array([0.0, 0.3, 0.4]), "omega": np.array([964.0, 964.0, 964.1]),
              "theta0": np.array([0.1, 0.2, 0.3]), "omega0": np.array([964.2, 963.0, 964.0]),

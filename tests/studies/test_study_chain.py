@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from hy51lib import islands
+from hy51lib.body import HY51
 from hy51lib.run import ensemble
 from hy51lib.studies import chain as study
 
@@ -88,9 +89,9 @@ def test_bracket_ends_recomputed_independently(small):
              and b["sign"] == 1)
     isl = islands.Island(res["commensurabilities"][1], res["theta_line"], res["centers_n"][1],
                          kind="regular", orientation="sidewise", omega_band=0.5)
-    assert islands.stays_in_island(isl.theta_c, isl.omega_c + b["inside"], isl, SMALL["n_orbits"])
+    assert islands.stays_in_island(isl.theta_c, isl.omega_c + b["inside"], isl, SMALL["n_orbits"], body=HY51)
     assert not islands.stays_in_island(isl.theta_c, isl.omega_c + b["outside"], isl,
-                                       SMALL["n_orbits"])
+                                       SMALL["n_orbits"], body=HY51)
 
 
 def test_fig4_starts_are_reproducible_from_the_seed(small):

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from hy51lib import islands
+from hy51lib.body import HY51
 from hy51lib.run import ensemble
 from hy51lib.studies import island964 as study
 
@@ -73,8 +74,8 @@ def test_half_widths_are_brackets_of_the_stay_test(small):
             sg = 1 if sign == "+" else -1
             start = ((lambda d: (sg * d, isl.omega_c)) if axis == "theta"
                      else (lambda d: (0.0, isl.omega_c + sg * d)))
-            assert islands.stays_in_island(*start(b["inside"]), isl, p["n_orbits"])
-            assert not islands.stays_in_island(*start(b["outside"]), isl, p["n_orbits"])
+            assert islands.stays_in_island(*start(b["inside"]), isl, p["n_orbits"], body=HY51)
+            assert not islands.stays_in_island(*start(b["outside"]), isl, p["n_orbits"], body=HY51)
     # the paper's island (0.21 rad, 0.17 n) within a factor of two
     assert 0.1 < s["half_width_theta_rad"] < 0.45
     assert 0.08 < s["half_width_omega_n"] < 0.35

@@ -16,7 +16,12 @@ grid derived from the body, ``maps.grid.grid_for``, exact above ``symplectic.sea
   commensurate spin p/q (q = 1, 2) from ``island_from`` to ``island_to`` of the sea's
   top, each followed by direct integration (``islands.scan_task``, ``island_orbits``
   orbits); per line, the lowest start that ``islands.scan_start`` calls stable and
-  regular (it stays locked to its p/q; its centre's stability is not tested).
+  regular (it stays locked to its p/q) and whose centre, the symmetric periodic point
+  near it (``islands.symmetric_center``), is elliptic (|trace| < 2 of its one-orbit
+  Jacobian).  A start locked around a period-doubled centre is no stable resonance:
+  at e = 0.98 the aligned p:1 centres are period-doubled from 1997 n up to about
+  2070 n (the body's atlas); 2006 HY51 has 14 locked aligned starts from 950 n below
+  its 964:1 (``tests/studies/test_study_eccentricity.py``).
 
 Everything is memoised by a hash of its inputs (``run.store.memo``) and the walks are
 checkpointed.  The notebook ``notebooks/eccentricity.py`` plots what ``compute``
@@ -117,14 +122,18 @@ def validate(params):
 
 def first_islands(body, lo, hi, n_orbits, run):
     """The lowest stable regular resonance at a commensurate spin p/q (q = 1, 2) in
-    [lo, hi] n on each symmetry line θ_ap = 0 (aligned) and π/2 (sidewise), by direct
-    integration of a start at p/q on the line (``islands.scan_task``), memoised.
+    [lo, hi] n on each symmetry line θ_ap = 0 (aligned) and π/2 (sidewise): the lowest
+    start at p/q on the line that direct integration keeps locked (``islands.scan_task``)
+    and whose centre is elliptic (``islands.symmetric_center`` within 0.2 n), memoised.
 
     Returns
     -------
     dict
-        ``aligned`` and ``sidewise``: ``{"omega_n", "commensurability", "label"}`` of the
-        lowest such start, or None; ``starts`` (their number), ``orbits``.
+        ``aligned`` and ``sidewise``: ``{"omega_n", "commensurability", "label",
+        "centre_omega_n", "centre_trace", "unstable_below"}`` of the lowest such start
+        (``unstable_below``: the locked starts below it whose centre is not elliptic
+        or not found within 0.2 n),
+        or None; ``starts`` (their number), ``orbits``.
     """
     spins = np.arange(math.ceil(2 * lo), math.floor(2 * hi) + 1) / 2.0
     key = dict(kind="first-islands", body=body, spins=spins, n_orbits=n_orbits,
@@ -147,10 +156,27 @@ def first_islands(body, lo, hi, n_orbits, run):
     out = {"starts": int(d["omega"].size), "orbits": int(d["orbits"])}
     for name, th in (("aligned", 0.0), ("sidewise", math.pi / 2)):
         sel = np.flatnonzero((d["theta"] == th) & d["regular"])
-        i = sel[0] if sel.size else None
+        candidates = [float(w) for w in d["omega"][sel]]
+
+        def centres(th=th, candidates=candidates):
+            # the centres in ascending spin, up to the first elliptic one
+            for k, w in enumerate(candidates):
+                try:
+                    c = islands.symmetric_center(th, w, body, half_range=0.2)
+                except RuntimeError:        # no symmetric periodic point that close
+                    continue
+                if c["elliptic"]:
+                    return {"index": k, "omega": c["omega"], "trace": c["trace"]}
+            return {"index": None}
+
+        ckey = dict(key, kind="first-islands-centres", theta=th, candidates=candidates)
+        c = centres() if run.cache is None else store.memo(
+            run.cache, "eccentricity-centres", ckey, centres)
+        i = None if c["index"] is None else sel[c["index"]]
         out[name] = (None if i is None else
                      {"omega_n": float(d["omega"][i]), "commensurability": str(d["comm"][i]),
-                      "label": str(d["label"][i])})
+                      "label": str(d["label"][i]), "centre_omega_n": float(c["omega"]),
+                      "centre_trace": float(c["trace"]), "unstable_below": int(c["index"])})
     return out
 
 

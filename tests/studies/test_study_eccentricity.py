@@ -28,12 +28,19 @@ def test_bad_parameters_are_refused(bad, name):
         study.validate(bad)
 
 
-def test_first_islands_finds_the_964_island():
-    # 964:1 is a stable aligned resonance of 2006 HY51 (its centre at theta_ap = 0,
-    # 964.0 n: the island964 section); 963.5 n is the 1927:2 sidewise one (the atlas)
-    out = study.first_islands(HY51, 963.4, 964.1, 64, Run(None, 1))
-    assert out["starts"] == 2 * 2                      # 963.5, 964.0 on two lines
-    assert out["aligned"] == {"omega_n": 964.0, "commensurability": "964:1",
-                              "label": "regular aligned"}
-    assert out["sidewise"]["commensurability"] == "1927:2"
-    assert math.isclose(out["sidewise"]["omega_n"], 963.5)
+def test_first_islands_are_the_lowest_with_a_stable_centre():
+    # 964:1 is 2006 HY51's lowest stable aligned resonance (its centre at theta_ap = 0,
+    # 964.0 n: the island964 section) and 1927:2 (963.5 n) its lowest sidewise one, the
+    # paper's lowest regular state; below them, from 950 n, starts stay locked to their
+    # p/q around centres that have period-doubled (the atlas: trace < -2), and are no
+    # stable resonance.
+    out = study.first_islands(HY51, 950.0, 964.1, 64, Run(None, 2))
+    assert out["starts"] == 2 * 29                     # 950.0, 950.5, ..., 964.0 on two lines
+    a, s = out["aligned"], out["sidewise"]
+    assert (a["omega_n"], a["commensurability"], a["label"]) == (964.0, "964:1",
+                                                                 "regular aligned")
+    assert (s["commensurability"], s["label"]) == ("1927:2", "regular sidewise")
+    assert math.isclose(s["omega_n"], 963.5)
+    for x in (a, s):
+        assert abs(x["centre_trace"]) < 2 and abs(x["centre_omega_n"] - x["omega_n"]) < 1e-3
+        assert x["unstable_below"] >= 10             # the period-doubled ones below

@@ -148,7 +148,7 @@ def time_at_error(points, target):
 def make_runners(w0, stops, tols, kind):
     """One closure per (integrator, tol): run() -> (states (n, 2), steps)."""
     p_taylor = np.array([HY51.e, HY51.sigma, math.sqrt(1.0 - HY51.e ** 2)])
-    p_dop = planar._kernel_params(HY51)
+    p_dop = planar.kernel_params(HY51)
     runners = []
     for tol in tols["heyoka"]:
         ta = heyoka_integrator(tol)

@@ -23,14 +23,19 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 
 import numpy as np
 
+from hy51lib import HY51
+
 
 def _tasks(n, orbits):
     rng = np.random.default_rng(5)
-    return [dict(sigma=float(s), e=float(e), max_orbits=int(orbits), method="taylor")
+    # 2006 HY51's period and its 964:1 start, over a patch of the sigma-e plane
+    return [dict(sigma=float(s), e=float(e), period=HY51.period, theta0=math.pi, omega0=964.0,
+                 max_orbits=int(orbits), method="taylor")
             for s, e in zip(rng.uniform(0.05, 0.3, n), rng.uniform(0.9, 0.98, n))]
 
 

@@ -482,6 +482,7 @@ def bisect_task(task):
     if n_steps is None:
         n_steps = max(0, int(math.ceil(math.log2((hi - lo) / tol))))
     n_steps = check_n_orbits(n_steps, "n_steps")
+    _task_body({**task, param: lo})       # its body and start, even if nothing is counted
 
     def holds(x):
         c, _g = count_task({**task, param: x})

@@ -81,8 +81,10 @@ print(f"classifier: {verdict.label}, {verdict.commensurability} (⟨ω⟩ = {ver
 
 # %%
 hi, lo = stats["omega_high_n"], stats["omega_low_n"]
-resonant = stats["nearest_commensurability"] is not None  # another body or start may not be
-p, q = (int(x) for x in stats["nearest_commensurability"].split(":")) if resonant else (0, 0)
+# another body or start may give no resonance, or one without two levels
+resonant = stats["nearest_commensurability"] is not None and bool(np.isfinite(hi))
+p, q = ((int(x) for x in stats["nearest_commensurability"].split(":"))
+        if stats["nearest_commensurability"] else (0, 0))
 if not resonant:
     print(f"no levels: the classifier reads the orbit as {stats['kind']} "
           f"(mean spin {stats['mean_spin_n']:.4f} n)")
@@ -122,32 +124,33 @@ plt.show()
 # ## The aphelion orientation and its periodogram (not shown in the paper)
 
 # %%
-pg = res["periodogram"]
-th_long = np.mod(res["theta_ap_long"], math.pi) - math.pi / 2
-kk = np.arange(min(60, th_long.size))
-tt = np.linspace(0, kk[-1], 40 * kk.size)
-fig, axs = plt.subplots(1, 2, figsize=(11, 3.2), gridspec_kw=dict(width_ratios=[1.6, 1]))
-axs[0].plot(tt, 1e6 * (pg["mean"] + pg["amplitude"] * np.cos(2 * np.pi * pg["peak_frequency"] * tt
-                                                            + pg["phase"])),
-            color="0.6", lw=0.7, label="the periodogram peak's sinusoid")
-axs[0].plot(kk, 1e6 * th_long[kk], "o", color="tab:blue", ms=3, label="aphelion k")
-axs[0].set_xlabel("orbit number")
-axs[0].set_ylabel(r"$\theta_{\rm ap}$ mod $\pi$ − π/2 (μrad)")
-axs[0].set_title(f"(a) the first {kk.size} of {stats['periodogram_orbits']} orbits", fontsize=9)
-axs[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 1.0), ncols=2)
-axs[0].set_ylim(-1.6e6 * pg["amplitude"], 1.9e6 * pg["amplitude"])
-axs[1].semilogy(pg["frequency"], pg["share"], color="k", lw=0.8)
-axs[1].plot(pg["peak_frequency"], pg["power_share"], "o", color="tab:red", ms=5,
-            label=f"peak: period {stats['theta_ap_period_orbits']:.2f} orbits, "
-                  f"{100 * stats['theta_ap_power_share']:.0f}% of the variance")
-axs[1].axvline(0.5, color="0.6", ls=":", lw=0.8, label="Nyquist limit (1/2 per orbit)")
-axs[1].set_xlabel("frequency (cycles per orbit)")
-axs[1].set_ylabel("share of the variance")
-axs[1].set_title(r"(b) periodogram of $\theta_{\rm ap}$ − π/2", fontsize=9)
-axs[1].legend(fontsize=7, loc="lower left")
-fig.tight_layout()
-outputs.savefig(fig, SECTION, "theta", mode, body=params)
-plt.show()
+if resonant:  # a libration to analyse: a chaotic orbit has none
+    pg = res["periodogram"]
+    th_long = np.mod(res["theta_ap_long"], math.pi) - math.pi / 2
+    kk = np.arange(min(60, th_long.size))
+    tt = np.linspace(0, kk[-1], 40 * kk.size)
+    fig, axs = plt.subplots(1, 2, figsize=(11, 3.2), gridspec_kw=dict(width_ratios=[1.6, 1]))
+    axs[0].plot(tt, 1e6 * (pg["mean"] + pg["amplitude"] * np.cos(2 * np.pi * pg["peak_frequency"] * tt
+                                                                + pg["phase"])),
+                color="0.6", lw=0.7, label="the periodogram peak's sinusoid")
+    axs[0].plot(kk, 1e6 * th_long[kk], "o", color="tab:blue", ms=3, label="aphelion k")
+    axs[0].set_xlabel("orbit number")
+    axs[0].set_ylabel(r"$\theta_{\rm ap}$ mod $\pi$ − π/2 (μrad)")
+    axs[0].set_title(f"(a) the first {kk.size} of {stats['periodogram_orbits']} orbits", fontsize=9)
+    axs[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 1.0), ncols=2)
+    axs[0].set_ylim(-1.6e6 * pg["amplitude"], 1.9e6 * pg["amplitude"])
+    axs[1].semilogy(pg["frequency"], pg["share"], color="k", lw=0.8)
+    axs[1].plot(pg["peak_frequency"], pg["power_share"], "o", color="tab:red", ms=5,
+                label=f"peak: period {stats['theta_ap_period_orbits']:.2f} orbits, "
+                      f"{100 * stats['theta_ap_power_share']:.0f}% of the variance")
+    axs[1].axvline(0.5, color="0.6", ls=":", lw=0.8, label="Nyquist limit (1/2 per orbit)")
+    axs[1].set_xlabel("frequency (cycles per orbit)")
+    axs[1].set_ylabel("share of the variance")
+    axs[1].set_title(r"(b) periodogram of $\theta_{\rm ap}$ − π/2", fontsize=9)
+    axs[1].legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    outputs.savefig(fig, SECTION, "theta", mode, body=params)
+    plt.show()
 
 # %%
 if resonant:  # what follows reads a libration: a chaotic orbit has none

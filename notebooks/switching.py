@@ -115,7 +115,8 @@ ax.plot(res["burst_t"][sel], res["burst_omega"][sel], color="k", lw=1)
 ax.set_xlabel("time from perihelion (days)")
 ax.set_ylabel(r"$\omega$ (n)")
 ax.ticklabel_format(axis="y", useOffset=False)
-ax.set_title("perihelion passage of the switching resonance")
+ax.set_title(f"perihelion passage of the {verdict.kind} orbit" if verdict.kind != "switching"
+             else "perihelion passage of the switching resonance")
 outputs.savefig(fig, SECTION, "burst", mode, body=params)
 plt.show()
 

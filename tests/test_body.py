@@ -87,7 +87,7 @@ def test_no_function_takes_2006_hy51_as_a_hidden_default():
     import hy51lib
     from hy51lib.body import Body
     own = ("hy51lib.maps.published", "hy51lib.maps.halforbit")
-    found = []
+    found, inside = [], []
     for info in pkgutil.walk_packages(hy51lib.__path__, "hy51lib."):
         mod = importlib.import_module(info.name)
         for name, obj in vars(mod).items():
@@ -103,5 +103,16 @@ def test_no_function_takes_2006_hy51_as_a_hidden_default():
                 except (TypeError, ValueError):
                     continue
                 if any(isinstance(p.default, Body) for p in params):
-                    found.append(f"{info.name}.{qual}")
-    assert found and all(f.startswith(own) for f in found), found
+                    found.append((info.name, qual))
+        # nor a fallback inside a function (``task.get("period", HY51.period)``); the
+        # grid derivation scales 2006 HY51's measured grid to the body, by name
+        import ast
+        tree = ast.parse(inspect.getsource(mod))
+        for fn in ast.walk(tree):
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                if any(isinstance(n, ast.Name) and n.id in ("HY51", "HY51_3D")
+                       for n in ast.walk(fn)) and info.name not in own and \
+                        (info.name, fn.name) != ("hy51lib.maps.grid", "derive_grid"):
+                    inside.append((info.name, fn.name))
+    assert found and all(m in own for m, _ in found), found
+    assert not inside, inside

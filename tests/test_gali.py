@@ -178,6 +178,9 @@ def test_count_task_and_bisection():
                 threshold=1e-12, phi=0.0)
     with pytest.raises(ValueError, match="period"):               # no 2006 HY51 default
         gali.count_task({k: v for k, v in dict(base, sigma=0.2).items() if k != "period"})
+    with pytest.raises(ValueError, match="omega0"):               # even with nothing to count
+        gali.bisect_task({k: v for k, v in dict(base, lo=0.2, hi=0.3, n_steps=0).items()
+                          if k != "omega0"})
     assert gali.count_task(dict(base, sigma=0.2))[0] == 100       # HY51: stable
     assert gali.count_task(dict(base, sigma=0.3))[0] < 100        # well past the boundary
     b = gali.bisect_task(dict(base, lo=0.2, hi=0.3, count_lo=100, n_steps=2))

@@ -158,6 +158,8 @@ def small_table(tmp_path_factory):
 
 def test_small_table_fidelity(small_table):
     t, _ = small_table
+    with pytest.raises(ValueError, match="omega_range"):          # the body's, never a default
+        diagnostics.fidelity(t, n_points=200)
     f = diagnostics.fidelity(t, n_points=200, omega_range=(960.5, 967.5), high=960.5, seed=3)
     # paper-mode requirement above 800 n: RMS <= 1e-4 n
     assert f["rms_high_n"] < 2e-5 and f["max_high_n"] < 1e-4

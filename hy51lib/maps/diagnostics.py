@@ -49,14 +49,16 @@ def direct(omega, phi, body, rtol=1e-12, atol=1e-12, n_workers=None):
     return dw, dp
 
 
-def fidelity(table, n_points=256, omega_range=(15.0, 1090.0), high=800.0, seed=20240611,
+def fidelity(table, n_points=256, omega_range=None, high=None, seed=20240611,
              rtol=None, atol=None, n_workers=None, reference=None):
     """Interpolation error of a table against fresh direct integrations.
 
     ``n_points`` random points uniform in ``omega_range`` × [0, π) and as many again
     uniform in ``[high, omega_range[1]]`` × [0, π) (so that the high-spin figures are
-    well sampled), off the grid with probability 1.  ``reference``: the result of an
-    earlier call, whose points and direct integrations are reused (to compare tables).
+    well sampled), off the grid with probability 1; both are the body's (2006 HY51's
+    tests use 15-1090 n and 800 n, ``studies.captures.table.ranges``) and must be given
+    unless ``reference``, the result of an earlier call, whose points and direct
+    integrations are then reused (to compare tables).
 
     Returns
     -------
@@ -78,6 +80,9 @@ def fidelity(table, n_points=256, omega_range=(15.0, 1090.0), high=800.0, seed=2
         if w.min() < table.omega_min or w.max() > table.omega_max:
             raise ValueError("the reference points exceed the table")
     else:
+        if omega_range is None or high is None:
+            raise ValueError("omega_range (n, [lo, hi]) and high (n) must be given, or a "
+                             "reference")
         rng = np.random.default_rng(seed)
         lo, hi = map(float, omega_range)
         if lo < table.omega_min or hi > table.omega_max:

@@ -34,7 +34,7 @@ import time
 
 import numpy as np
 
-from .. import HY51, fastmap, islands, maps
+from .. import HY51, fastmap, islands, maps, planar
 from .._validate import check_int, check_n_orbits, check_real, check_seed, with_defaults
 from ..body import body_from_params, body_params
 from ..core.dop853 import INTEGRATOR_VERSION
@@ -120,20 +120,38 @@ def validate(params):
     return p
 
 
+#: How ``first_islands`` finds a start's centre (``islands.symmetric_center``): within
+#: 0.2 n of the start (a p/q resonance's centre lies within about 1e-3 n of p/q n; the
+#: next one is 0.5 n away), at the integrator's default tolerances.
+CENTRE_SEARCH = dict(half_range=0.2, xtol=1e-10, rtol=planar.DEFAULT_RTOL,
+                     atol=planar.DEFAULT_ATOL)
+
+
 def first_islands(body, lo, hi, n_orbits, run):
     """The lowest stable regular resonance at a commensurate spin p/q (q = 1, 2) in
     [lo, hi] n on each symmetry line θ_ap = 0 (aligned) and π/2 (sidewise): the lowest
     start at p/q on the line that direct integration keeps locked (``islands.scan_task``)
-    and whose centre is elliptic (``islands.symmetric_center`` within 0.2 n), memoised.
+    and whose centre is elliptic (``islands.symmetric_center``, ``CENTRE_SEARCH``),
+    memoised.
+
+    Parameters
+    ----------
+    body : Body
+    lo, hi : float
+        The spin range of the starts, units of n.
+    n_orbits : int
+        Orbits each start is followed (``islands.scan_start``).
+    run : captures.params.Run
+        Its cache folder (None: no memo), workers and executor.
 
     Returns
     -------
     dict
-        ``aligned`` and ``sidewise``: ``{"omega_n", "commensurability", "label",
-        "centre_omega_n", "centre_trace", "unstable_below"}`` of the lowest such start
-        (``unstable_below``: the locked starts below it whose centre is not elliptic
-        or not found within 0.2 n),
-        or None; ``starts`` (their number), ``orbits``.
+        ``aligned`` and ``sidewise``: None, or of the lowest such start ``{"omega_n",
+        "commensurability", "label", "centre_omega_n", "centre_trace",
+        "unstable_below"}`` (``unstable_below``: the locked starts below it whose centre
+        is not elliptic or not found within 0.2 n); ``starts`` (their number),
+        ``orbits`` (integrated in the scan).
     """
     spins = np.arange(math.ceil(2 * lo), math.floor(2 * hi) + 1) / 2.0
     key = dict(kind="first-islands", body=body, spins=spins, n_orbits=n_orbits,
@@ -159,20 +177,22 @@ def first_islands(body, lo, hi, n_orbits, run):
         candidates = [float(w) for w in d["omega"][sel]]
 
         def centres(th=th, candidates=candidates):
-            # the centres in ascending spin, up to the first elliptic one
+            # the centres in ascending spin, up to the first elliptic one; -1 (and NaN):
+            # none (the memo stores arrays, so no None)
             for k, w in enumerate(candidates):
                 try:
-                    c = islands.symmetric_center(th, w, body, half_range=0.2)
+                    c = islands.symmetric_center(th, w, body, **CENTRE_SEARCH)
                 except RuntimeError:        # no symmetric periodic point that close
                     continue
                 if c["elliptic"]:
                     return {"index": k, "omega": c["omega"], "trace": c["trace"]}
-            return {"index": None}
+            return {"index": -1, "omega": math.nan, "trace": math.nan}
 
-        ckey = dict(key, kind="first-islands-centres", theta=th, candidates=candidates)
+        ckey = dict(key, kind="first-islands-centres", theta=th, candidates=candidates,
+                    search=CENTRE_SEARCH, elliptic="|trace| < 2")
         c = centres() if run.cache is None else store.memo(
             run.cache, "eccentricity-centres", ckey, centres)
-        i = None if c["index"] is None else sel[c["index"]]
+        i = None if int(c["index"]) < 0 else sel[int(c["index"])]
         out[name] = (None if i is None else
                      {"omega_n": float(d["omega"][i]), "commensurability": str(d["comm"][i]),
                       "label": str(d["label"][i]), "centre_omega_n": float(c["omega"]),

@@ -44,3 +44,13 @@ def test_first_islands_are_the_lowest_with_a_stable_centre():
     for x in (a, s):
         assert abs(x["centre_trace"]) < 2 and abs(x["centre_omega_n"] - x["omega_n"]) < 1e-3
         assert x["unstable_below"] >= 10             # the period-doubled ones below
+
+
+def test_first_islands_none_stable_is_none_and_cached(tmp_path):
+    # 950-961 n of 2006 HY51: starts stay locked on both lines, around centres that
+    # have all period-doubled (the atlas: no island with a stable centre there).  None
+    # on both lines, from a fresh computation and from the memo alike.
+    runs = [study.first_islands(HY51, 950.0, 961.0, 64, Run(tmp_path, 2)) for _ in range(2)]
+    assert runs[0] == runs[1]
+    assert runs[0]["aligned"] is None and runs[0]["sidewise"] is None
+    assert len(list(tmp_path.glob("eccentricity-centres-*.npz"))) == 2

@@ -98,7 +98,7 @@ t_start = time.perf_counter()
 # %%
 res = study.compute(params)
 rows = res["rows"]
-(omega_min, omega_max), zooms = res["scan_range_n"], res["zooms"]   # "auto": from the body
+(w_lo, w_hi), windows = res["scan_range_n"], res["zooms"]   # "auto" resolved for the body
 csv_path = paths.project_root() / res["catalogue_csv"]
 store.atomic_write_text(csv_path, res["catalogue_csv_text"])
 print(f"{res['n_stable_starts']} stable starts of {res['n_starts']}; {len(rows)} islands "
@@ -151,7 +151,7 @@ for k, lw, alpha in (("switching", 0.5, 0.6), ("regular", 0.7, 1.0), ("jumping",
             x = float(xmap(r["center_theta_rad"]))
             h = r["half_width_theta_rad"] or 0.01
             ax.hlines(r["center_omega_n"], x - h, x + h, color=COL[k], lw=lw, alpha=alpha)
-theta_omega_axes(ax, omega_min, omega_max)
+theta_omega_axes(ax, w_lo, w_hi)
 ax.set_title(f"{len(rows)} islands on {len(thetas)} lines, step {scan_step} n\n"
              r"(bar: $\theta$ half-width about the centre)", fontsize=10)
 
@@ -167,8 +167,8 @@ ax.axhline(-2, color="0.5", lw=0.7, ls="--", label=r"$|{\rm trace}| = 2$ (stabil
 ax.axhline(2, color="0.5", lw=0.7, ls="--")
 ax.set_xlabel(r"centre $\omega_{\rm ap}$ ($n$)")
 ax.set_ylabel("trace of the one-orbit Jacobian at the centre")
-pad = 0.03 * (omega_max - omega_min)
-ax.set_xlim(omega_min - pad, omega_max + pad)
+pad = 0.03 * (w_hi - w_lo)
+ax.set_xlim(w_lo - pad, w_hi + pad)
 ax.ticklabel_format(axis="x", useOffset=False)
 ax.legend(fontsize=7)
 med = {k: np.median([r["half_width_omega_n"] for r in rows if r["kind"] == k])
@@ -178,8 +178,8 @@ ax.set_title("stability of the symmetric centres (elliptic: |trace| < 2)\n"
              + ", ".join(f"{k} {v:.3f}" for k, v in med.items()) + " n", fontsize=9)
 
 sec_i = res["sec_index"]
-for ax, (lo, hi) in zip(axs[1], zooms):
-    lo, hi = max(lo, omega_min - 0.5), min(hi, omega_max + 0.5)
+for ax, (lo, hi) in zip(axs[1], windows):
+    lo, hi = max(lo, w_lo - 0.5), min(hi, w_hi + 0.5)
     if lo >= hi:
         ax.set_title("window outside the scan range", fontsize=10)
         continue

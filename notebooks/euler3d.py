@@ -257,12 +257,13 @@ plt.show()
 # %%
 fig, ax = plt.subplots(figsize=(7, 3.4))
 for j, f in enumerate(escape_families):
-    e = res["envelopes"].get(f)
-    if e:
-        ax.semilogy(e["orbit"], e["leaves"], "o-", color=f"C{j}", ms=3,
-                    label=f"{f} ×{e['leaves_scale']:.3g} (spins out)")
-    if e and "stays" in e:
-        ax.semilogy(e["orbit"], e["stays"], ":", color=f"C{j}", label=f"{f} ×{e['stays_scale']:.3g} (stays)")
+    env = res["envelopes"].get(f)
+    if env:
+        ax.semilogy(env["orbit"], env["leaves"], "o-", color=f"C{j}", ms=3,
+                    label=f"{f} ×{env['leaves_scale']:.3g} (spins out)")
+    if env and "stays" in env:
+        ax.semilogy(env["orbit"], env["stays"], ":", color=f"C{j}",
+                    label=f"{f} ×{env['stays_scale']:.3g} (stays)")
 ax.axhline(leave_phase_rad, color="0.6", lw=0.8, label="left 964:1")
 if not res["envelopes"]:
     ax.text(0.5, 0.5, "no start of the search spun out", transform=ax.transAxes, ha="center")

@@ -107,14 +107,14 @@ res = study.compute(params)
 stats, fig_data = res["stats"], res["plot"]
 print(f"centre: ω_c = {stats['center_omega_n']:.9f} n, one-orbit trace "
       f"{stats['center_trace']:.4f} (|trace| < 2: elliptic)")
-for name, plus, minus, unit in (
+for label, plus, minus, unit in (
         ("half-width θ", "half_width_theta_plus_rad", "half_width_theta_minus_rad", "rad"),
         ("half-width ω", "half_width_omega_plus_n", "half_width_omega_minus_n", "n"),
         ("escape kick, every perihelion", "escape_kick_plus_n_per_orbit",
          "escape_kick_minus_n_per_orbit", "n per orbit"),
         ("escape kick, first perihelion only", "escape_single_kick_plus_n",
          "escape_single_kick_minus_n", "n")):
-    print(f"{name:<36} +{stats[plus]:.4f} / -{stats[minus]:.4f} {unit}")
+    print(f"{label:<36} +{stats[plus]:.4f} / -{stats[minus]:.4f} {unit}")
 print(f"centre orbit: {stats['kind']} {stats['commensurability']}; "
       f"{stats['trials_in_island']} of {stats['n_trials']} starts stay {n_orbits} orbits")
 

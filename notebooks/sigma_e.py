@@ -109,15 +109,15 @@ SECTION = study.SECTION
 # **The map.** One task per grid point: the number of orbits for GALI(2) to fall below
 # 10⁻¹² (100 when it does not).
 #
-# **The boundary through HY51: a fine scan and bisection, in σ and in e.**  A fine scan
-# in σ at HY51's e = 0.9684 first, to see whether the count falls monotonically or
+# **The boundary through the body: a fine scan and bisection, in σ and in e.**  A fine scan
+# in σ at the body's e (2006 HY51's 0.9684) first, to see whether the count falls monotonically or
 # leaves stable windows above the first chaotic σ; then bisection
 # (`gali.bisect_task`, on `hy51lib.bisect.bisect_boundary`), between the last stable
 # and the first chaotic scan point, for σ_crit, and between the last scan point above
 # 20 orbits and the first below for the chaotic end of the transition.  The same
 # σ_crit is recomputed at a looser tolerance and with another orientation of the
 # deviation vectors: near the boundary the orbits are only weakly chaotic (sticky), so
-# σ_crit is not meaningful below that spread.  The same again in e at HY51's σ = 0.2,
+# σ_crit is not meaningful below that spread.  The same again in e at the body's σ (0.2),
 # since the boundary turns out to run at nearly constant e.
 #
 # **The boundary in every row and every column of the grid.**  In each row (fixed e),
@@ -129,7 +129,7 @@ SECTION = study.SECTION
 # side, `boundary_e_crit`) is the better-conditioned description, and is the line
 # drawn on the map.
 #
-# **Cost: one orbit with and without the tangent vectors**, timed on HY51 at 964 n
+# **Cost: one orbit with and without the tangent vectors**, timed on the body at its start
 # (best of seven, interleaved; `benchmarks/bench_gali.py` compares with heyoka's
 # Taylor integrator as well).  The DOP853 tangent system takes
 # exactly the steps of the plain DOP853 kernel (`planar.integrate_stops_dop853`; its
@@ -148,7 +148,7 @@ stats, fig_data = res["stats"], res["plot"]
 sig, ecc, count = fig_data["sigma"], fig_data["e"], fig_data["count"]
 sigma_crit, e_crit = fig_data["sigma_crit"], fig_data["e_crit"]
 B, w0 = body_from_params(params), stats["omega0_n"]     # the body, its start (n)
-for name, key in (("stable fraction of the grid", "stable_fraction"),
+for label, key in (("stable fraction of the grid", "stable_fraction"),
                   (f"σ_crit at e = {B.e:g}", "sigma_crit_at_body_e"),
                   (f"  … at rtol {check_rtol:g}", "sigma_crit_at_check_rtol"),
                   (f"  … with seed {check_seed}", "sigma_crit_at_check_seed"),
@@ -160,7 +160,7 @@ for name, key in (("stable fraction of the grid", "stable_fraction"),
                   ("ms per orbit, tangent (DOP853)", "ms_per_orbit_tangent_dop853"),
                   ("  ratio to plain DOP853", "tangent_cost_ratio_dop853"),
                   ("  ratio to plain Taylor", "tangent_cost_ratio")):
-    print(f"{name:<32} {stats[key]:.6g}")
+    print(f"{label:<32} {stats[key]:.6g}")
 
 # %% [markdown]
 # ## Fig. 5: orbits for GALI(2) to fall below 10⁻¹²
@@ -169,7 +169,9 @@ for name, key in (("stable fraction of the grid", "stable_fraction"),
 # orbits, the regular 964:1 circulation resonance.  e runs along the horizontal axis,
 # so the stable side is on the left, as in the paper's sentence ("close to the
 # boundary on the left-hand side").  The white line is the bisection-refined
-# boundary e_crit(σ) of each σ column, the star 2006 HY51 with σ = 0.2.
+# boundary e_crit(σ) of each σ column, the star the body (2006 HY51 with σ = 0.2).
+# The discussion below reads the paper's body; another body's values are in the
+# printed lines and the figures.
 
 # %%
 ds, de = sig[1] - sig[0], ecc[1] - ecc[0]
@@ -194,10 +196,10 @@ outputs.savefig(fig, SECTION, "map", mode, body=params)
 plt.show()
 
 # %% [markdown]
-# ## The transition through HY51, and what GALI(2) does on either side
+# ## The transition through the body, and what GALI(2) does on either side
 #
-# Left and middle: the orbit count along the fine scans through HY51, in σ at
-# e = 0.9684 and in e at σ = 0.2, with the critical value and where the count falls
+# Left and middle: the orbit count along the fine scans through the body, in σ at
+# its e and in e at its σ (2006 HY51: 0.9684 and 0.2), with the critical value and where the count falls
 # below 20.  Right: GALI(2) histories — HY51 itself, which sits (to within ~10⁻⁴ n)
 # on the elliptic centre of the island, where the tangent map is a rotation and
 # GALI(2) oscillates without decaying; a start inside the island but off its centre,

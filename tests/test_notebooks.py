@@ -228,6 +228,30 @@ def test_notebook_is_thin(section):
     assert "/work/" not in src and "..".__add__("/shared") not in src
 
 
+@pytest.mark.parametrize("section", pipeline.NOTEBOOKS)
+def test_no_cell_rebinds_a_parameter(section):
+    # a parameter is the run's input, read by every later cell: a loop variable of the
+    # same name (sigma_e's `for name, key in ...`) silently relabelled the body as
+    # "ratio to plain Taylor" in the legends below it
+    import ast
+
+    import jupytext
+    params = set(pipeline.parameter_names(section))
+    nb = jupytext.read(NOTEBOOK_DIR / f"{section}.py")
+    later = [c.source for c in nb.cells if c.cell_type == "code"
+             and "parameters" not in c.metadata.get("tags", [])]
+    bound = []
+    for src in later:
+        tree = ast.parse("\n".join(l for l in src.splitlines() if not l.startswith(("%", "!"))))
+        scoped = {id(n) for c in ast.walk(tree)
+                  if isinstance(c, (ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp,
+                                    ast.FunctionDef, ast.Lambda))
+                  for n in ast.walk(c) if n is not c}
+        bound += [n.id for n in ast.walk(tree) if isinstance(n, ast.Name)
+                  and isinstance(n.ctx, ast.Store) and n.id in params and id(n) not in scoped]
+    assert not bound, f"notebooks/{section}.py rebinds its parameters {sorted(set(bound))}"
+
+
 @pytest.mark.notebook
 @pytest.mark.parametrize("section", pipeline.NOTEBOOKS)
 def test_notebook_runs_in_ci_mode(section):

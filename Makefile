@@ -93,7 +93,7 @@ figures-quick: $(FIG_STAMP)
 report: $(FIG_STAMP)
 	$(BIN)/python -m hy51lib.publish.pipeline report
 
-# did a rerun reproduce the committed run?  identical / within interval / differs, per key
+# did a rerun reproduce the committed run?  identical / within tolerance / compatible / differs, per key
 DIR ?= results/paper
 verify: $(FIG_STAMP)
 	$(BIN)/python -m hy51lib.publish.verify $(DIR)

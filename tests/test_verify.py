@@ -37,7 +37,9 @@ def test_every_policy_comes_from_the_table():
             assert v.policy_of(f.stem, key).policy in (
                 v.DETERMINISTIC, v.CLOSE, v.STATISTICAL, v.SAMPLE, v.INTERVAL, v.TIMING,
                 v.PROVENANCE)
-    assert v.policy_of("switching", "omega_mean_n").policy == v.DETERMINISTIC
+    r = v.policy_of("switching", "omega_mean_n")
+    assert r.policy == v.CLOSE and r.rtol == v.DIRECT_RTOL
+    assert v.policy_of("switching", "kind").policy == v.CLOSE       # a string: still equal
     assert v.policy_of("captures", "bspline.fraction_captured").policy == v.STATISTICAL
     assert v.policy_of("captures", "compute_seconds.ensemble").policy == v.TIMING
     assert v.policy_of("captures", "convergence[3].rms_n").policy == v.CLOSE
@@ -46,6 +48,26 @@ def test_every_policy_comes_from_the_table():
     assert v.policy_of("ground_truth", "zero.omega_min_n").policy == v.SAMPLE
     assert v.policy_of("ground_truth", "body.e").policy == v.DETERMINISTIC
     assert v.policy_of("atlas", "captures_lowest_stable_regular_n").policy == v.SAMPLE
+    assert v.policy_of("captures", "verdict_rule").policy == v.DETERMINISTIC
+    # a map's fraction of its captures is a count of them, not of its trials
+    assert v.policy_of("captures", "bspline.named_fraction_of_captured").trials == (
+        "{parent}fraction_captured*{parent}n_trials")
+
+
+@pytest.mark.parametrize("folder", [PAPER, PAPER.parent.parent / "reference" / "ci"])
+def test_every_fraction_is_a_count_of_its_trials(folder):
+    # a wrong denominator in RULES (a fraction of the captures read as one of the
+    # trials) would give Fisher's test counts that are no counts
+    checked = 0
+    for f in folder.glob("*.json"):
+        flat = v.flatten(json.loads(f.read_text()))
+        for key, x in flat.items():
+            r = v.policy_of(f.stem, key)
+            if r.policy == v.STATISTICAL and r.trials and v._number(x) and v._trials(
+                    r, key, flat) != 0:                     # 0: no capture to count
+                assert v.counts_of(r, key, flat) is not None, (f.stem, key, x, r.trials)
+                checked += 1
+    assert checked >= 20
 
 
 def test_a_statistic_outside_its_interval_is_caught_inside_it_passes(twin):
@@ -63,7 +85,46 @@ def test_a_statistic_outside_its_interval_is_caught_inside_it_passes(twin):
     shutil.copy(PAPER / "captures.json", twin / "captures.json")
     _edit(twin, "captures", lambda d: d.__setitem__("capture_orbits_q25", 0.5 * (lo + hi)))
     rows, summary = v.verify(twin, PAPER, sections=["captures"])
-    assert summary.get("differs", 0) == 0 and summary["within interval"] >= 1
+    assert summary.get("differs", 0) == 0 and summary["compatible"] == 1
+
+
+def _ensemble(folder, draws, n):
+    """A captures-like result of fractions over ``n`` trials, one per draw."""
+    folder.mkdir()
+    doc = {"n_trials": n, **{f"m{i}": {"n_trials": n, "fraction_captured": k / n}
+                             for i, k in enumerate(draws)}}
+    (folder / "captures.json").write_text(json.dumps(doc))
+
+
+def test_redraws_of_one_ensemble_are_compatible_a_shift_is_not(tmp_path):
+    # 60 fractions over 512 trials, each drawn twice at one p: the family (Holm, 1 %)
+    # passes them; a shift of one of them from 0.30 to 0.45 is caught.  Checked over
+    # 20 seeds: redraws fail at most once, the shift every time
+    import numpy as np
+    p = np.linspace(0.05, 0.95, 60)
+    false_alarms = 0
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        a, b = rng.binomial(512, p), rng.binomial(512, p)
+        _ensemble(tmp_path / f"a{seed}", a, 512)
+        _ensemble(tmp_path / f"b{seed}", b, 512)
+        rows, summary = v.verify(tmp_path / f"a{seed}", tmp_path / f"b{seed}")
+        false_alarms += summary.get("differs", 0) > 0
+        assert summary.get("compatible", 0) + summary.get("identical", 0) >= 58 - summary.get("differs", 0)
+        b[18] = 0.45 * 512
+        a[18] = 0.30 * 512
+        _ensemble(tmp_path / f"c{seed}", b, 512)
+        _ensemble(tmp_path / f"d{seed}", a, 512)
+        rows, _ = v.verify(tmp_path / f"d{seed}", tmp_path / f"c{seed}")
+        assert [r[1] for r in rows if r[3] == "differs"] == ["m18.fraction_captured"]
+    assert false_alarms <= 1
+    # a fraction beside one of the other's single-run interval is still compatible: two
+    # draws are compared, not one against the other's interval
+    _ensemble(tmp_path / "x", [150], 512)
+    _ensemble(tmp_path / "y", [172], 512)
+    ci = v._clopper_pearson(172, 512)
+    assert not v._inside(150 / 512, ci)
+    assert v.verify(tmp_path / "x", tmp_path / "y")[1].get("compatible") == 1
 
 
 def test_timings_and_provenance_are_ignored_a_deterministic_change_is_not(twin):
@@ -73,9 +134,19 @@ def test_timings_and_provenance_are_ignored_a_deterministic_change_is_not(twin):
         d["_meta"]["cpu"] = "AMD EPYC"
     _edit(twin, "switching", timing)
     assert v.verify(twin, PAPER, sections=["switching"])[1].get("differs", 0) == 0
-    _edit(twin, "switching", lambda d: d.__setitem__("omega_mean_n", d["omega_mean_n"] + 1e-12))
+    # a regular orbit's result moves by rounding across CPUs (at most 3.1e-6 relative,
+    # measured): 1e-9 relative is within DIRECT_RTOL, 1e-3 is not
+    w = json.loads((PAPER / "switching.json").read_text())["omega_mean_n"]
+    _edit(twin, "switching", lambda d: d.__setitem__("omega_mean_n", w * (1 + 1e-9)))
+    rows, summary = v.verify(twin, PAPER, sections=["switching"])
+    assert summary.get("differs", 0) == 0 and summary[f"within {v.DIRECT_RTOL:g}"] == 1
+    _edit(twin, "switching", lambda d: d.__setitem__("omega_mean_n", w * (1 + 1e-3)))
     rows, summary = v.verify(twin, PAPER, sections=["switching"])
     assert [r[1] for r in rows if r[3] == "differs"] == ["omega_mean_n"]
+    # a deterministic key (the captures' number of trials) must be identical
+    _edit(twin, "captures", lambda d: d.__setitem__("n_trials", d["n_trials"] + 1))
+    rows, summary = v.verify(twin, PAPER, sections=["captures"])
+    assert "n_trials" in [r[1] for r in rows if r[3] == "differs"]
     (twin / "jumping.json").unlink()
     assert v.verify(twin, PAPER, sections=["jumping"])[1]["differs"] == 1
 

@@ -10,14 +10,26 @@ new key is compared exactly until it is given another):
     libraries reproduces);
 ``close``
     numerical results whose last bits depend on the CPU or on a library's rounding
-    (a spline fit, an escape bisection on a sensitive orbit): within the rule's
-    relative tolerance;
+    (a spline fit, an escape bisection on a sensitive orbit, a regular orbit followed
+    for 10⁴–10⁶ steps): within the rule's tolerance, ``|a − b| ≤ atol + rtol·max(|a|,
+    |b|)`` (strings, booleans and None still equal).  The tolerances of the direct
+    integrations are measured: a CI-mode run with the kernels compiled for a generic
+    x86-64 (``NUMBA_CPU_NAME=generic``), glibc's libm without its FMA and AVX2 paths
+    and NumPy without its x86-64-v3 loops moved their regular-orbit results by at most
+    3.1e-6 relative (a centre's trace, by finite differences of one orbit; an aphelion
+    spread 8.8e-7) against this machine's (docs/physics.md, "Reproducible across
+    machines");
 ``statistical``
     a statistic of a chaotic ensemble (a fraction, a quantile, an exponent), which a
-    one-ulp difference anywhere redraws: it must lie inside the committed run's 95 %
-    interval — its ``<key>_ci`` (bootstrap or Clopper–Pearson, as the study computed
-    it), or, for a fraction without one, the Clopper–Pearson interval of the committed
-    fraction over the trials the rule names;
+    one-ulp difference anywhere redraws.  Both runs are draws, so the question is
+    whether they are compatible, not whether one lies in the other's interval (two
+    draws of one ensemble fall outside each other's 95 % interval far more often than
+    5 %): a fraction over the trials the rule names is compared by Fisher's exact test
+    of the two runs' counts; any other statistic by the normal approximation of its two
+    ``<key>_ci`` (standard error: the interval's width / 3.92).  The p-values of all
+    statistical keys of one ``verify`` are corrected for their number (Holm), at a
+    family-wise level ``ALPHA`` = 0.01; a key whose interval is missing or one-sided in
+    either run must lie inside the committed interval;
 ``sample``
     a draw of a chaotic ensemble that carries no interval (an extreme, a per-capture
     list, the example trial): listed, never compared (its statistics are);
@@ -45,19 +57,30 @@ __all__ = ["Rule", "RULES", "flatten", "policy_of", "verify", "main"]
 DETERMINISTIC, CLOSE, STATISTICAL, SAMPLE, INTERVAL, TIMING, PROVENANCE = (
     "deterministic", "close", "statistical", "sample", "interval", "timing", "provenance")
 
+#: Family-wise level of the statistical comparisons of one ``verify`` (Holm).
+ALPHA = 0.01
+#: Sections of direct integrations of regular orbits (and of the searches on them):
+#: every number ``close`` at ``DIRECT_RTOL``, 30x the largest relative move measured on
+#: a foreign code path (module notes).
+DIRECT = ("switching", "jumping", "explore", "island964", "chain", "euler3d", "atlas",
+          "eccentricity", "sigma_e")
+DIRECT_RTOL = 1e-4
+
 
 @dataclass(frozen=True)
 class Rule:
     """Keys of ``section`` (glob) matching ``key`` (glob on the dotted path, list
     indices written ``#``) get ``policy``.  ``rtol``: the tolerance of ``close``;
-    ``trials``: for a ``statistical`` fraction without ``_ci``, the dotted key of its
-    number of trials (``{parent}``: the key's parent, e.g. ``bspline.``)."""
+    ``trials``: for a ``statistical`` fraction, the dotted key of its number of trials
+    (``{parent}``: the key's parent, e.g. ``bspline.``; ``a*b``: the product of two
+    keys); ``atol``: the absolute tolerance of ``close``."""
 
     section: str
     key: str
     policy: str
     rtol: float = 0.0
     trials: str | None = None
+    atol: float = 0.0
 
 
 _T = ("*seconds*", "*ms_per_orbit*", "*ns_per_orbit*", "*speedup*", "*cost_ratio*",
@@ -71,6 +94,8 @@ RULES = (
     + [Rule("*", "*_ci", INTERVAL), Rule("*", "*_ci.#", INTERVAL)]
     # ---- captures (§2): chaotic ensembles of fast maps and the ODE's verdicts on them
     + [Rule("captures", "verdict_rule", DETERMINISTIC)]
+    # the share of the orbits of a few ODE walks spent below 2 n: a draw, no interval
+    + [Rule("captures", "direct_low_end_*fraction*", SAMPLE)]
     + [Rule("captures", k, STATISTICAL, trials="ode_walks.n_walks") for k in (
         "ode_walks.survival.*.declared_fraction",)]
     + [Rule("captures", k, SAMPLE) for k in (
@@ -84,9 +109,23 @@ RULES = (
         "refinement.#.reused", "stickiness.runs", "stickiness.censored_runs",
         "stickiness.fit_span", "stickiness.fit_points", "stickiness.per_quiet.#.declared_q50",
         "stickiness.per_quiet.#.stay_q50", "stickiness.per_quiet.#.fraction_left_again",
-        "stickiness.ensemble_checked",
+        "stickiness.ensemble_checked", "refinement_converged.*.change",
         "stickiness.ensemble_mismatches")]
     + [Rule("captures", k, STATISTICAL, trials=t) for k, t in (
+        # fractions of the regular captures and of all captures
+        ("regular_kappa1_fraction", "regular_fraction*n_trials"),
+        ("regular_aligned_fraction", "regular_fraction*n_trials"),
+        ("*.regular_kappa1_fraction", "{parent}regular_fraction*{parent}n_trials"),
+        ("*.regular_aligned_fraction", "{parent}regular_fraction*{parent}n_trials"),
+        # (a map's keys first: a leading * matches the dots of "bspline." too)
+        ("*.*_of_captured", "{parent}fraction_captured*{parent}n_trials"),
+        ("*_of_captured", "fraction_captured*n_trials"),
+        ("*.escaped_after_capture_fraction", "{parent}fraction_captured*{parent}n_trials"),
+        ("escaped_after_capture_fraction", "fraction_captured*n_trials"),
+        # the ODE's look at every capture, and at the named ones
+        ("ode_*_fraction", "fraction_captured*n_trials"),
+        ("ode_confirmed_fraction_of_named",
+         "named_fraction_of_captured*fraction_captured*n_trials"),
         ("convergence.#.*fraction*", "_meta.parameters.convergence_trials"),
         ("refinement.#.*fraction*", "{parent}n_trials"),
         ("refinement_converged.*", "_meta.parameters.refinement_trials"),
@@ -97,10 +136,13 @@ RULES = (
     + [Rule("captures", k, STATISTICAL) for k in (
         "capture_orbits_q*", "regular_capture_orbits_*", "*.capture_orbits_q*",
         "*.regular_capture_orbits_*", "stickiness_exponent", "refinement.#.capture_orbits_q*")]
+    # det J - 1 of a map is at its rounding floor (1e-12 ... 1e-8): compared above it
+    + [Rule("captures", "*area_error*", CLOSE, rtol=0.05, atol=1e-9)]
     + [Rule("captures", k, CLOSE, rtol=1e-6) for k in (
-        "table_*", "*area_error*", "convergence.#.rms*", "refinement.#.rms*",
-        "direct_low_end_*")]
+        "table_*", "convergence.#.rms*", "refinement.#.rms*", "direct_low_end_*")]
     # ---- the 3D escape searches bisect on sensitive orbits (1e-7 relative across CPUs)
+    # ... but past the orbit where a start leaves 964:1 its extremes are a chaotic draw
+    + [Rule("euler3d", "escape_search.families.*.max_*", SAMPLE)]
     + [Rule("euler3d", "escape_*", CLOSE, rtol=1e-5)]
     # ---- the atlas's cross-check reads the captures' end states
     + [Rule("atlas", "captures_*", SAMPLE)]
@@ -108,7 +150,7 @@ RULES = (
     # the rest (ranges, crossings, shares of orbits) samples
     + [Rule("ground_truth", "*.walks_*", STATISTICAL, trials="{parent}n_walks")]
     + [Rule("ground_truth", k, SAMPLE) for k in (
-        "*.omega_*", "*.retrograde_fraction", "*.zero_crossings*", "*.declared_*")]
+        "*omega_*", "*.retrograde_fraction", "*.zero_crossings*", "*.declared_*")]
     # ---- the eccentricity study's walks (chaotic); its scans and islands are direct
     # integrations (deterministic)
     + [Rule("eccentricity", "rows.#.exponent", STATISTICAL)]
@@ -117,6 +159,12 @@ RULES = (
     + [Rule("eccentricity", k, SAMPLE) for k in (
         "rows.#.omega_*", "rows.#.left_table", "rows.#.runs", "rows.#.fit_span",
         "rows.#.per_quiet.#.fraction_left_again")]
+    # ---- the sigma-e map: grid points near the sharp boundary are sticky orbits whose
+    # verdict a rounding flips; the share of stable points is the statistic, the
+    # boundary's per-row and per-column values are its draws
+    + [Rule("sigma_e", "stable_fraction", STATISTICAL, trials="grid_shape[0]*grid_shape[1]")]
+    + [Rule("sigma_e", k, SAMPLE) for k in ("boundary", "boundary_*")]
+    + [Rule(s, "*", CLOSE, rtol=DIRECT_RTOL) for s in DIRECT]
     + [Rule("*", "*", DETERMINISTIC)]
 )
 
@@ -163,18 +211,70 @@ def _clopper_pearson(k, n, level=0.95):
     return [lo, hi]
 
 
+def _trials(rule, key, flat):
+    """The number of trials of a fraction (``rule.trials`` resolved in ``flat``), or
+    None."""
+    import re
+    if rule.trials is None:
+        return None
+    n = 1.0
+    for part in rule.trials.replace("{parent}", _parent(key)).split("*"):
+        m = re.fullmatch(r"(.+)\[(\d+)\]", part)
+        v = flat.get(m.group(1)) if m else flat.get(part)
+        if m and isinstance(v, list) and int(m.group(2)) < len(v):
+            v = v[int(m.group(2))]
+        if not _number(v):
+            return None
+        n *= v
+    return int(round(n)) if round(n) >= 0 else None
+
+
+def counts_of(rule, key, flat):
+    """``(k, n)``: a fraction's count and trials, or None when the rule names no trials
+    or the fraction is no whole count of them (a wrong denominator in ``RULES``:
+    ``test_every_fraction_is_a_count_of_its_trials``)."""
+    x, n = flat.get(key), _trials(rule, key, flat)
+    if (not n or not _number(x) or not 0 <= x <= 1
+            or abs(x * n - round(x * n)) > 1e-6 * max(n, 1)):
+        return None
+    return int(round(x * n)), n
+
+
+def _number(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
 def _interval(rule, key, ref):
     """The committed interval of a statistical key: its ``_ci`` or, for a fraction, the
     Clopper–Pearson interval over ``rule.trials`` trials; None when there is none."""
     ci = ref.get(key + "_ci")
     if isinstance(ci, list) and len(ci) == 2:
         return ci
-    if rule.trials is not None and isinstance(ref.get(key), (int, float)):
-        n = ref.get(rule.trials.replace("{parent}", _parent(key)))
-        if isinstance(n, (int, float)) and n >= 1:
-            n = int(n)
-            return _clopper_pearson(int(round(ref[key] * n)), n)
-    return None
+    c = counts_of(rule, key, ref)
+    return None if c is None else _clopper_pearson(*c)
+
+
+def _p_value(rule, key, ours, ref):
+    """The p-value of "both runs draw ``key`` from one ensemble" (module notes), or None
+    when the two runs carry no yardstick for it (then the committed interval decides)."""
+    from scipy.stats import fisher_exact, norm
+    x, y = ours.get(key), ref.get(key)
+    if not (_number(x) and _number(y)):
+        return None
+    c1, c2 = counts_of(rule, key, ours), counts_of(rule, key, ref)
+    if c1 is not None and c2 is not None:
+        (k1, n1), (k2, n2) = c1, c2
+        return float(fisher_exact([[k1, n1 - k1], [k2, n2 - k2]])[1])
+    ses = []
+    for d in (ours, ref):
+        ci = d.get(key + "_ci")
+        if not (isinstance(ci, list) and len(ci) == 2 and all(_number(c) for c in ci)):
+            return None
+        ses.append((ci[1] - ci[0]) / (2 * norm.ppf(0.975)))
+    se = math.hypot(*ses)
+    if se == 0:
+        return 1.0 if x == y else 0.0
+    return float(2 * norm.sf(abs(x - y) / se))
 
 
 def _inside(x, ci):
@@ -182,16 +282,24 @@ def _inside(x, ci):
     return (lo is None or x >= lo - 1e-12 * abs(lo)) and (hi is None or x <= hi + 1e-12 * abs(hi))
 
 
-def _close(a, b, rtol):
+def _close(a, b, rtol, atol=0.0):
     if isinstance(a, list) and isinstance(b, list):
-        return len(a) == len(b) and all(_close(x, y, rtol) for x, y in zip(a, b))
-    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
-        return abs(a - b) <= rtol * max(abs(a), abs(b)) or (math.isnan(a) and math.isnan(b))
+        return len(a) == len(b) and all(_close(x, y, rtol, atol) for x, y in zip(a, b))
+    if _number(a) and _number(b):
+        return (abs(a - b) <= atol + rtol * max(abs(a), abs(b))
+                or (math.isnan(a) and math.isnan(b)))
     return a == b
 
 
+def _tolerance(rule):
+    return f"within {rule.rtol:g}" + (f" + {rule.atol:g}" if rule.atol else "")
+
+
 def compare(section, ours, ref):
-    """Rows ``(key, policy, status, ours, reference, interval)`` of one section."""
+    """Rows ``(key, policy, status, ours, reference, interval)`` of one section.
+
+    A statistical key that differs gets the status ``p = <its p-value>`` here; ``verify``
+    turns it into ``compatible`` or ``differs`` over all sections at once (Holm)."""
     a, b = flatten(ours), flatten(ref)
     rows = []
     for key in sorted(set(a) | set(b)):
@@ -200,19 +308,30 @@ def compare(section, ours, ref):
         if rule.policy in (TIMING, PROVENANCE, INTERVAL):
             rows.append((key, rule.policy, "ignored", x, y, None))
             continue
-        if key not in a or key not in b:
+        if (key not in a or key not in b) and rule.policy != SAMPLE:
             rows.append((key, rule.policy, "differs", x, y, None))
             continue
         if x == y:
             rows.append((key, rule.policy, "identical", x, y, None))
         elif rule.policy == SAMPLE:
             rows.append((key, rule.policy, "not compared", x, y, None))
-        elif rule.policy == CLOSE and _close(x, y, rule.rtol):
-            rows.append((key, rule.policy, f"within {rule.rtol:g}", x, y, None))
+        elif rule.policy == CLOSE and _close(x, y, rule.rtol, rule.atol):
+            rows.append((key, rule.policy, _tolerance(rule), x, y, None))
         elif rule.policy == STATISTICAL:
             ci = _interval(rule, key, b)
-            ok = (ci is not None and isinstance(x, (int, float)) and not isinstance(x, bool)
-                  and _inside(x, ci))
+            p = _p_value(rule, key, a, b)
+            if p is not None:
+                rows.append((key, rule.policy, p, x, y, ci))
+                continue
+            if (x is None) != (y is None) or 0 in (_trials(rule, key, a),
+                                                    _trials(rule, key, b)):
+                # one run has no sample to estimate it from (no regular capture for
+                # their q90, too few quiet runs for a fit, no capture to take a
+                # fraction of): whether such samples exist is a count, compared as a
+                # fraction of its own
+                rows.append((key, rule.policy, "undetermined", x, y, ci))
+                continue
+            ok = ci is not None and _number(x) and _inside(x, ci)
             rows.append((key, rule.policy, "within interval" if ok else "differs", x, y, ci))
         else:
             rows.append((key, rule.policy, "differs", x, y, None))
@@ -241,10 +360,31 @@ def verify(rerun, reference, sections=None):
             continue
         rows += [(s, *r) for r in compare(s, json.loads(fa.read_text()),
                                           json.loads(fb.read_text()))]
+    rows = _holm(rows)
     summary = {}
     for r in rows:
         summary[r[3]] = summary.get(r[3], 0) + 1
     return rows, summary
+
+
+def _holm(rows, alpha=None):
+    """Statistical rows with a p-value become ``compatible (p = …)`` or ``differs (p =
+    …)`` by Holm's step-down correction over every statistical key compared (identical
+    ones count with p = 1)."""
+    alpha = ALPHA if alpha is None else alpha
+    m = sum(1 for r in rows if r[2] == STATISTICAL and r[3] != "not compared")
+    tested = sorted((r[3], i) for i, r in enumerate(rows) if isinstance(r[3], float))
+    status, rejecting = {}, True
+    for rank, (p, i) in enumerate(tested):
+        rejecting = rejecting and p <= alpha / (m - rank)
+        status[i] = ("differs" if rejecting else "compatible", p)
+    out = []
+    for i, r in enumerate(rows):
+        if i in status:
+            st, p = status[i]
+            r = (*r[:3], st, r[4], r[5], ("p", p))
+        out.append(r)
+    return out
 
 
 def _short(v, width=28):
@@ -284,9 +424,11 @@ def main(argv=None):
     if shown:
         print(f"{'section':<10} {'key':<52} {'policy':<13} {'status':<16} ours / committed")
         for s, key, pol, status, x, y, ci in shown:
-            extra = "" if ci is None else f"  interval {_short(ci, 30)}"
+            extra = ("" if ci is None else f"  p = {ci[1]:.2g}" if ci[0] == "p"
+                     else f"  interval {_short(ci, 30)}")
             print(f"{s:<10} {key:<52} {pol:<13} {status:<16} {_short(x)} / {_short(y)}{extra}")
-    order = ("identical", "within interval", "ignored", "not compared", "differs")
+    order = ("identical", "compatible", "within interval", "ignored", "not compared",
+             "undetermined", "differs")
     parts = [f"{summary[k]} {k}" for k in order if k in summary]
     parts += [f"{v} {k}" for k, v in sorted(summary.items()) if k not in order]
     print(f"verify {args.rerun} against {'the committed run' if tmp else ref}: "

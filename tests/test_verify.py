@@ -109,8 +109,9 @@ def test_redraws_of_one_ensemble_are_compatible_a_shift_is_not(tmp_path):
         _ensemble(tmp_path / f"a{seed}", a, 512)
         _ensemble(tmp_path / f"b{seed}", b, 512)
         rows, summary = v.verify(tmp_path / f"a{seed}", tmp_path / f"b{seed}")
+        moved = [r for r in rows if r[1].endswith("fraction_captured") and r[4] != r[5]]
+        assert len(moved) >= 50 and all(r[3] in ("compatible", "differs") for r in moved)
         false_alarms += summary.get("differs", 0) > 0
-        assert summary.get("compatible", 0) + summary.get("identical", 0) >= 58 - summary.get("differs", 0)
         b[18] = 0.45 * 512
         a[18] = 0.30 * 512
         _ensemble(tmp_path / f"c{seed}", b, 512)
@@ -125,6 +126,50 @@ def test_redraws_of_one_ensemble_are_compatible_a_shift_is_not(tmp_path):
     ci = v._clopper_pearson(172, 512)
     assert not v._inside(150 / 512, ci)
     assert v.verify(tmp_path / "x", tmp_path / "y")[1].get("compatible") == 1
+
+
+def _one(tmp_path, name, doc):
+    d = tmp_path / name
+    d.mkdir()
+    (d / "captures.json").write_text(json.dumps(doc))
+    return d
+
+
+def test_a_map_fraction_counts_its_own_trials_and_nothing_hides_a_change(tmp_path):
+    # halforbit's 8 trials, not the headline 32: 4 of 8 against 0 of 8 is Fisher's p =
+    # 0.077, a redraw; counted over 32 it would be p = 2.5e-6
+    ref = {"n_trials": 32, "fraction_captured": 0.25,
+           "halforbit": {"n_trials": 8, "fraction_captured": 0.5, "regular_fraction": 0.5}}
+    ours = json.loads(json.dumps(ref))
+    ours["halforbit"]["regular_fraction"] = 0.0
+    rows, summary = v.verify(_one(tmp_path, "a", ours), _one(tmp_path, "b", ref))
+    (row,) = [r for r in rows if r[1] == "halforbit.regular_fraction"]
+    assert row[3] == "compatible" and abs(row[6][1] - 0.0769) < 1e-3
+    # a fraction that became null, or NaN, over a positive number of trials differs
+    for bad in (None, float("nan")):
+        ours = json.loads(json.dumps(ref))
+        ours["fraction_captured"] = bad
+        rows, _ = v.verify(_one(tmp_path, f"n{bad}", ours), tmp_path / "b")
+        assert [r[3] for r in rows if r[1] == "fraction_captured"] == ["differs"], bad
+    # a fraction of no captures at all is undetermined, not a difference
+    ours = json.loads(json.dumps(ref))
+    ours["halforbit"].update(fraction_captured=0.0, regular_fraction_of_captured=0.0)
+    ref2 = json.loads(json.dumps(ref))
+    ref2["halforbit"]["regular_fraction_of_captured"] = 0.75
+    rows, _ = v.verify(_one(tmp_path, "z", ours), _one(tmp_path, "z2", ref2))
+    assert [r[3] for r in rows if r[1] == "halforbit.regular_fraction_of_captured"] == [
+        "undetermined"]
+
+
+def test_close_keeps_strings_counts_and_the_body_exact():
+    r = v.policy_of("eccentricity", "rows[0].first_islands.aligned.centre_trace")
+    assert r.policy == v.CLOSE
+    assert v._close(-0.1074549, -0.1074549 * (1 + 3e-6), r.rtol, r.atol)
+    assert not v._close("regular", "jumping", r.rtol, r.atol)
+    assert not v._close(20000, 20001, r.rtol, r.atol)           # an integer: exactly
+    assert not v._close(True, False, r.rtol, r.atol)
+    assert v.policy_of("eccentricity", "body.e").policy == v.DETERMINISTIC
+    assert v.policy_of("sigma_e", "body.period").policy == v.DETERMINISTIC
 
 
 def test_timings_and_provenance_are_ignored_a_deterministic_change_is_not(twin):

@@ -92,6 +92,8 @@ RULES = (
     [Rule("*", "_meta*", PROVENANCE)]
     + [Rule("*", k, TIMING) for k in _T]
     + [Rule("*", "*_ci", INTERVAL), Rule("*", "*_ci.#", INTERVAL)]
+    # the body is an input, recorded: exactly as given
+    + [Rule("*", "body.*", DETERMINISTIC)]
     # ---- captures (§2): chaotic ensembles of fast maps and the ODE's verdicts on them
     + [Rule("captures", "verdict_rule", DETERMINISTIC)]
     # the share of the orbits of a few ODE walks spent below 2 n: a draw, no interval
@@ -130,16 +132,17 @@ RULES = (
         ("refinement.#.*fraction*", "{parent}n_trials"),
         ("refinement_converged.*", "_meta.parameters.refinement_trials"),
         ("stickiness.per_quiet.#.fraction_declared", "stickiness.n_walks"),
-        ("fraction_*", "n_trials"), ("*_fraction", "n_trials"), ("*_fraction_*", "n_trials"),
+        # a map's own first: "*_fraction" would match "halforbit.regular_fraction" too
         ("*.fraction_*", "{parent}n_trials"), ("*.*_fraction", "{parent}n_trials"),
-        ("*.*_fraction_*", "{parent}n_trials"))]
+        ("*.*_fraction_*", "{parent}n_trials"),
+        ("fraction_*", "n_trials"), ("*_fraction", "n_trials"), ("*_fraction_*", "n_trials"))]
     + [Rule("captures", k, STATISTICAL) for k in (
         "capture_orbits_q*", "regular_capture_orbits_*", "*.capture_orbits_q*",
         "*.regular_capture_orbits_*", "stickiness_exponent", "refinement.#.capture_orbits_q*")]
-    # det J - 1 of a map is at its rounding floor (1e-12 ... 1e-8): compared above it
-    + [Rule("captures", "*area_error*", CLOSE, rtol=0.05, atol=1e-9)]
     + [Rule("captures", k, CLOSE, rtol=1e-6) for k in (
         "table_*", "convergence.#.rms*", "refinement.#.rms*", "direct_low_end_*")]
+    # det J - 1 of a map near its rounding floor (1e-12 ... 1e-8): compared above 1e-9
+    + [Rule("captures", "*area_error*", CLOSE, rtol=1e-3, atol=1e-9)]
     # ---- the 3D escape searches bisect on sensitive orbits (1e-7 relative across CPUs)
     # ... but past the orbit where a start leaves 964:1 its extremes are a chaotic draw
     + [Rule("euler3d", "escape_search.families.*.max_*", SAMPLE)]
@@ -148,7 +151,9 @@ RULES = (
     + [Rule("atlas", "captures_*", SAMPLE)]
     # ---- the ODE's own walks are chaotic too: their fractions of walks are statistics,
     # the rest (ranges, crossings, shares of orbits) samples
-    + [Rule("ground_truth", "*.walks_*", STATISTICAL, trials="{parent}n_walks")]
+    + [Rule("ground_truth", k, STATISTICAL, trials="{parent}n_walks") for k in (
+        "*.walks_*", "*.other_side_fraction")]
+    + [Rule("ground_truth", k, SAMPLE) for k in ("*_crosses", "*.agrees")]
     + [Rule("ground_truth", k, SAMPLE) for k in (
         "*omega_*", "*.retrograde_fraction", "*.zero_crossings*", "*.declared_*")]
     # ---- the eccentricity study's walks (chaotic); its scans and islands are direct
@@ -218,7 +223,7 @@ def _trials(rule, key, flat):
     if rule.trials is None:
         return None
     n = 1.0
-    for part in rule.trials.replace("{parent}", _parent(key)).split("*"):
+    for part in (q.strip() for q in rule.trials.replace("{parent}", _parent(key)).split("*")):
         m = re.fullmatch(r"(.+)\[(\d+)\]", part)
         v = flat.get(m.group(1)) if m else flat.get(part)
         if m and isinstance(v, list) and int(m.group(2)) < len(v):
@@ -226,7 +231,9 @@ def _trials(rule, key, flat):
         if not _number(v):
             return None
         n *= v
-    return int(round(n)) if round(n) >= 0 else None
+    if n < 0 or abs(n - round(n)) > 1e-6 * max(abs(n), 1.0):
+        return None                     # no whole number of trials: a wrong rule
+    return int(round(n))
 
 
 def counts_of(rule, key, flat):
@@ -261,20 +268,47 @@ def _p_value(rule, key, ours, ref):
     x, y = ours.get(key), ref.get(key)
     if not (_number(x) and _number(y)):
         return None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return 1.0 if repr(x) == repr(y) else 0.0   # a NaN or inf where there was none
     c1, c2 = counts_of(rule, key, ours), counts_of(rule, key, ref)
     if c1 is not None and c2 is not None:
         (k1, n1), (k2, n2) = c1, c2
         return float(fisher_exact([[k1, n1 - k1], [k2, n2 - k2]])[1])
     ses = []
     for d in (ours, ref):
-        ci = d.get(key + "_ci")
-        if not (isinstance(ci, list) and len(ci) == 2 and all(_number(c) for c in ci)):
+        ci = _yardstick(d.get(key + "_ci"))
+        if ci is None:
             return None
         ses.append((ci[1] - ci[0]) / (2 * norm.ppf(0.975)))
-    se = math.hypot(*ses)
-    if se == 0:
-        return 1.0 if x == y else 0.0
-    return float(2 * norm.sf(abs(x - y) / se))
+    return float(2 * norm.sf(abs(x - y) / math.hypot(*ses)))
+
+
+def _undetermined(rule, key, ours, ref):
+    """True when the two runs give no yardstick for a statistical key: a fraction of
+    nothing (no capture to take it of) in either run, or a statistic that one run has
+    no value for (no regular capture for its q90, too few quiet runs for a fit) while
+    the other's interval measures nothing either (``_yardstick``).  Whether such samples
+    exist is a count, compared as a fraction of its own.  A fraction of a positive
+    number of trials that is null, or a null against a proper interval, differs."""
+    if rule.trials is not None and 0 in (_trials(rule, key, ours), _trials(rule, key, ref)):
+        return True
+    x, y = ours.get(key), ref.get(key)
+    if (x is None) == (y is None):
+        return False
+    if rule.trials is not None:
+        return False
+    other = ref if x is None else ours
+    return _yardstick(other.get(key + "_ci")) is None
+
+
+def _yardstick(ci):
+    """``ci`` if it is a finite interval of positive width, else None (an interval of
+    one point, from a fit of too few runs, or one open at an end measures nothing)."""
+    if not (isinstance(ci, list) and len(ci) == 2 and all(_number(c) for c in ci)):
+        return None
+    if not all(math.isfinite(c) for c in ci) or not ci[1] - ci[0] > 1e-12 * max(map(abs, ci)):
+        return None
+    return ci
 
 
 def _inside(x, ci):
@@ -285,6 +319,8 @@ def _inside(x, ci):
 def _close(a, b, rtol, atol=0.0):
     if isinstance(a, list) and isinstance(b, list):
         return len(a) == len(b) and all(_close(x, y, rtol, atol) for x, y in zip(a, b))
+    if isinstance(a, int) and isinstance(b, int):
+        return a == b                   # a count or a setting: exactly
     if _number(a) and _number(b):
         return (abs(a - b) <= atol + rtol * max(abs(a), abs(b))
                 or (math.isnan(a) and math.isnan(b)))
@@ -323,12 +359,7 @@ def compare(section, ours, ref):
             if p is not None:
                 rows.append((key, rule.policy, p, x, y, ci))
                 continue
-            if (x is None) != (y is None) or 0 in (_trials(rule, key, a),
-                                                    _trials(rule, key, b)):
-                # one run has no sample to estimate it from (no regular capture for
-                # their q90, too few quiet runs for a fit, no capture to take a
-                # fraction of): whether such samples exist is a count, compared as a
-                # fraction of its own
+            if _undetermined(rule, key, a, b):
                 rows.append((key, rule.policy, "undetermined", x, y, ci))
                 continue
             ok = ci is not None and _number(x) and _inside(x, ci)
@@ -368,20 +399,34 @@ def verify(rerun, reference, sections=None):
 
 
 def _holm(rows, alpha=None):
-    """Statistical rows with a p-value become ``compatible (p = …)`` or ``differs (p =
-    …)`` by Holm's step-down correction over every statistical key compared (identical
-    ones count with p = 1)."""
+    """Statistical rows with a p-value become ``compatible`` or ``differs`` by Holm's
+    step-down correction over every statistical hypothesis compared (identical ones
+    count with p = 1, each its own).  A statistic written twice (the captures' headline
+    keys repeat the B-spline map's) is one hypothesis: rows of one section that moved,
+    with the same name (its last part) and the same two values, count once."""
+    import re
     alpha = ALPHA if alpha is None else alpha
-    m = sum(1 for r in rows if r[2] == STATISTICAL and r[3] != "not compared")
-    tested = sorted((r[3], i) for i, r in enumerate(rows) if isinstance(r[3], float))
+
+    def hypothesis(r):
+        if not isinstance(r[3], float):
+            return (r[0], r[1])
+        return (r[0], re.sub(r"\[\d+\]", "", r[1]).rsplit(".", 1)[-1],
+                json.dumps(r[4]), json.dumps(r[5]))
+
+    stat = [r for r in rows if r[2] == STATISTICAL and r[3] != "not compared"]
+    m = len({hypothesis(r) for r in stat})
+    p_of = {}
+    for r in rows:
+        if isinstance(r[3], float):
+            p_of[hypothesis(r)] = min(r[3], p_of.get(hypothesis(r), 1.0))
     status, rejecting = {}, True
-    for rank, (p, i) in enumerate(tested):
+    for rank, (p, h) in enumerate(sorted((p, h) for h, p in p_of.items())):
         rejecting = rejecting and p <= alpha / (m - rank)
-        status[i] = ("differs" if rejecting else "compatible", p)
+        status[h] = ("differs" if rejecting else "compatible", p)
     out = []
-    for i, r in enumerate(rows):
-        if i in status:
-            st, p = status[i]
+    for r in rows:
+        if isinstance(r[3], float):
+            st, p = status[hypothesis(r)]
             r = (*r[:3], st, r[4], r[5], ("p", p))
         out.append(r)
     return out

@@ -203,3 +203,17 @@ def test_the_command_exits_nonzero_on_a_difference(twin, capsys):
     assert "jumping" in out and "kind" in out and "1 differs" in out
     shutil.copy(PAPER / "jumping.json", twin / "jumping.json")
     assert v.main([str(twin), "--reference", str(PAPER)]) == 0
+
+
+def test_an_exponent_of_few_walks_has_no_yardstick(tmp_path):
+    # the CI-mode survival exponent over 4 walks: 2.60 (2.56-2.63) on one code path,
+    # 1.41 (0.71-1.52) on another; over 128 walks the same two would differ
+    def doc(n, g, ci):
+        return {"n_walks": n, "rows": [{"exponent": g, "exponent_ci": ci}]}
+    for n, status in ((4, "undetermined"), (128, "differs")):
+        a, b = tmp_path / f"a{n}", tmp_path / f"b{n}"
+        for d, (g, ci) in ((a, (1.411, [0.709, 1.519])), (b, (2.604, [2.558, 2.631]))):
+            d.mkdir()
+            (d / "eccentricity.json").write_text(json.dumps(doc(n, g, ci)))
+        rows, _ = v.verify(a, b)
+        assert [r[3] for r in rows if r[1] == "rows[0].exponent"] == [status], n

@@ -59,6 +59,10 @@ DETERMINISTIC, CLOSE, STATISTICAL, SAMPLE, INTERVAL, TIMING, PROVENANCE = (
 
 #: Family-wise level of the statistical comparisons of one ``verify`` (Holm).
 ALPHA = 0.01
+#: Fewest resampled units (walks) for a bootstrap interval to be a yardstick.  Measured:
+#: CI mode's survival exponent over 4 walks gave 2.60 (2.56-2.63) and 1.41 (0.71-1.52)
+#: on two code paths, intervals that do not cover a redraw.
+MIN_UNITS = 20
 #: Sections of direct integrations of regular orbits (and of the searches on them):
 #: every number ``close`` at ``DIRECT_RTOL``, 30x the largest relative move measured on
 #: a foreign code path (module notes).
@@ -73,7 +77,9 @@ class Rule:
     indices written ``#``) get ``policy``.  ``rtol``: the tolerance of ``close``;
     ``trials``: for a ``statistical`` fraction, the dotted key of its number of trials
     (``{parent}``: the key's parent, e.g. ``bspline.``; ``a*b``: the product of two
-    keys); ``atol``: the absolute tolerance of ``close``."""
+    keys); ``atol``: the absolute tolerance of ``close``; ``units``: for a statistic
+    with a bootstrap interval, the dotted key of the number of units it resamples (its
+    walks): below ``MIN_UNITS`` in either run the interval is no yardstick."""
 
     section: str
     key: str
@@ -81,6 +87,7 @@ class Rule:
     rtol: float = 0.0
     trials: str | None = None
     atol: float = 0.0
+    units: str | None = None
 
 
 _T = ("*seconds*", "*ms_per_orbit*", "*ns_per_orbit*", "*speedup*", "*cost_ratio*",
@@ -138,7 +145,8 @@ RULES = (
         ("fraction_*", "n_trials"), ("*_fraction", "n_trials"), ("*_fraction_*", "n_trials"))]
     + [Rule("captures", k, STATISTICAL) for k in (
         "capture_orbits_q*", "regular_capture_orbits_*", "*.capture_orbits_q*",
-        "*.regular_capture_orbits_*", "stickiness_exponent", "refinement.#.capture_orbits_q*")]
+        "*.regular_capture_orbits_*", "refinement.#.capture_orbits_q*")]
+    + [Rule("captures", "stickiness_exponent", STATISTICAL, units="stickiness.n_walks")]
     + [Rule("captures", k, CLOSE, rtol=1e-6) for k in (
         "table_*", "convergence.#.rms*", "refinement.#.rms*", "direct_low_end_*")]
     # det J - 1 of a map near its rounding floor (1e-12 ... 1e-8): compared above 1e-9
@@ -158,7 +166,7 @@ RULES = (
         "*omega_*", "*.retrograde_fraction", "*.zero_crossings*", "*.declared_*")]
     # ---- the eccentricity study's walks (chaotic); its scans and islands are direct
     # integrations (deterministic)
-    + [Rule("eccentricity", "rows.#.exponent", STATISTICAL)]
+    + [Rule("eccentricity", "rows.#.exponent", STATISTICAL, units="n_walks")]
     + [Rule("eccentricity", "rows.#.per_quiet.#.fraction_declared", STATISTICAL,
             trials="n_walks")]
     + [Rule("eccentricity", k, SAMPLE) for k in (
@@ -274,6 +282,8 @@ def _p_value(rule, key, ours, ref):
     if c1 is not None and c2 is not None:
         (k1, n1), (k2, n2) = c1, c2
         return float(fisher_exact([[k1, n1 - k1], [k2, n2 - k2]])[1])
+    if _few_units(rule, ours, ref):
+        return None
     ses = []
     for d in (ours, ref):
         ci = _yardstick(d.get(key + "_ci"))
@@ -292,13 +302,27 @@ def _undetermined(rule, key, ours, ref):
     number of trials that is null, or a null against a proper interval, differs."""
     if rule.trials is not None and 0 in (_trials(rule, key, ours), _trials(rule, key, ref)):
         return True
+    if _few_units(rule, ours, ref):
+        return True
     x, y = ours.get(key), ref.get(key)
-    if (x is None) == (y is None):
-        return False
     if rule.trials is not None:
         return False
+    if (x is None) == (y is None):
+        # both estimated: undetermined when the committed interval has no width (a
+        # one-sided interval, a quantile beyond the horizon, still bounds it)
+        ci = ref.get(key + "_ci")
+        return not (isinstance(ci, list) and len(ci) == 2 and None in ci) and \
+            _yardstick(ci) is None and _yardstick(ours.get(key + "_ci")) is None
     other = ref if x is None else ours
     return _yardstick(other.get(key + "_ci")) is None
+
+
+def _few_units(rule, ours, ref):
+    """True when either run's bootstrap resampled fewer than ``MIN_UNITS`` units."""
+    if rule.units is None:
+        return False
+    n = [d.get(rule.units) for d in (ours, ref)]
+    return any(not _number(k) or k < MIN_UNITS for k in n)
 
 
 def _yardstick(ci):

@@ -149,8 +149,12 @@ RULES = (
     + [Rule("captures", "stickiness_exponent", STATISTICAL, units="stickiness.n_walks")]
     + [Rule("captures", k, CLOSE, rtol=1e-6) for k in (
         "table_*", "convergence.#.rms*", "refinement.#.rms*", "direct_low_end_*")]
-    # det J - 1 of a map near its rounding floor (1e-12 ... 1e-8): compared above 1e-9
-    + [Rule("captures", "*area_error*", CLOSE, rtol=1e-3, atol=1e-9)]
+    # det J - 1 of a map by finite differences of its step, near their rounding floor:
+    # 1 % above 1e-9 (the area-preserving map's 5e-12 moved by 1.5 % of itself), and the
+    # half-orbit map's, whose steps are integrations (rms 4.4e-6 in the bulk moved by
+    # 0.2 %, its signed mean of 1e-8 changed sign), above 1e-7
+    + [Rule("captures", "halforbit.*area_error*", CLOSE, rtol=1e-2, atol=1e-7)]
+    + [Rule("captures", "*area_error*", CLOSE, rtol=1e-2, atol=1e-9)]
     # ---- the 3D escape searches bisect on sensitive orbits (1e-7 relative across CPUs)
     # ... but past the orbit where a start leaves 964:1 its extremes are a chaotic draw
     + [Rule("euler3d", "escape_search.families.*.max_*", SAMPLE)]

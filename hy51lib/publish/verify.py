@@ -28,8 +28,12 @@ new key is compared exactly until it is given another):
     of the two runs' counts; any other statistic by the normal approximation of its two
     ``<key>_ci`` (standard error: the interval's width / 3.92).  The p-values of all
     statistical keys of one ``verify`` are corrected for their number (Holm), at a
-    family-wise level ``ALPHA`` = 0.01; a key whose interval is missing or one-sided in
-    either run must lie inside the committed interval;
+    family-wise level ``ALPHA`` = 0.01.  Where the two runs give no such yardstick the
+    key is ``undetermined`` (listed, not failed): a fraction of nothing (no capture to
+    take it of), an interval of one point, a bootstrap over fewer than ``MIN_UNITS``
+    walks.  A rerun's value against a committed one-sided interval (a quantile that may
+    lie beyond the horizon) must lie inside it; a null fraction of a positive number of
+    trials, or a null against a proper interval, differs;
 ``sample``
     a draw of a chaotic ensemble that carries no interval (an extreme, a per-capture
     list, the example trial): listed, never compared (its statistics are);
@@ -48,6 +52,7 @@ import argparse
 import fnmatch
 import json
 import math
+import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -212,7 +217,6 @@ def policy_of(section, key):
 
 def _pattern_key(key):
     """``a[3].b`` -> ``a.#.b`` (rules name list entries with ``#``)."""
-    import re
     return re.sub(r"\[\d+\]", ".#", key)
 
 
@@ -231,7 +235,6 @@ def _clopper_pearson(k, n, level=0.95):
 def _trials(rule, key, flat):
     """The number of trials of a fraction (``rule.trials`` resolved in ``flat``), or
     None."""
-    import re
     if rule.trials is None:
         return None
     n = 1.0
@@ -432,7 +435,6 @@ def _holm(rows, alpha=None):
     count with p = 1, each its own).  A statistic written twice (the captures' headline
     keys repeat the B-spline map's) is one hypothesis: rows of one section that moved,
     with the same name (its last part) and the same two values, count once."""
-    import re
     alpha = ALPHA if alpha is None else alpha
 
     def hypothesis(r):

@@ -140,7 +140,7 @@ def eval_packed(tab, itab, w, phi):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def bspline_step(args, phi, w, seed):
+def bspline_step(args, phi, w):
     """One orbit of the B-spline map from (φ, w) inside the table (``walker`` protocol;
     ``args`` = (tab, itab)): (φ', w', θ' − θ, 0)."""
     tab, itab = args

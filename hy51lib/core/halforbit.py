@@ -289,7 +289,7 @@ def _gf_at(gp, P, x):
 # the calls, while inlining them into every lane loop made the walker take 90 s to
 # compile, and each solve inlined where it is used cost as much again.
 @njit(cache=True, nogil=True)
-def hg_step(args, phi, w, seed):
+def hg_step(args, phi, w):
     """One orbit of the area-preserving map from (φ, w) inside g's range (``walker``
     protocol; ``args`` = (gp, tol, tab, itab)): (φ', w', θ' − θ, status).
 
@@ -348,7 +348,7 @@ def hg_eval_many(args, wmin, wmax, ws, phis, dw, dphi, status):
             status[i] = REASON_LEFT_TABLE
             continue
         ph = reduce_pi(phis[i])
-        ph1, w1, dth, st = hg_step(args, ph, w, 0.0)
+        ph1, w1, dth, st = hg_step(args, ph, w)
         status[i] = st
         if st != 0:
             dw[i] = np.nan

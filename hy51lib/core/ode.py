@@ -20,7 +20,7 @@ REASON_ODE_FAILED = FIRST_FAILURE + 1
 
 
 @njit(cache=True, nogil=True, inline="always")
-def ode_step(args, phi, w, seed):
+def ode_step(args, phi, w):
     """One orbit of the equation of motion from (φ, w) (``args`` = (p, rtol): the planar
     kernel parameters and the Taylor tolerance): (φ', w', θ' − θ, status)."""
     p, rtol = args

@@ -135,7 +135,7 @@ def spline_many(cc, tx, ty, rx, ry, nky1, ihx, ihy, ws, phis, dw, dphi):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def fitpack_step(args, phi, w, seed):
+def fitpack_step(args, phi, w):
     """One orbit of the published map from (φ, w) inside the table (``walker``
     protocol; ``args`` = ``PublishedTable.kernel_args[:8]``): (φ', w', θ' − θ, 0)."""
     cc, tx, ty, rx, ry, nky1, ihx, ihy = args

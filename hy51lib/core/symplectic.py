@@ -5,7 +5,7 @@ by F(φ, P) = φP + G(φ, P), P = w′: w = P + G_φ(φ, P), ψ = φ + G_P(φ, P
 any smooth G.  G is a tensor B-spline (quintic, periodic in φ; cubic in P) fitted by
 least squares to the table's samples (``gf_assemble``, ``gf_penalty``, ``gf_chol_solve``);
 each step solves w = P + G_φ(φ, P) for P by Chebyshev's method seeded by the table
-(``gf_sym_step``); ``gf_step`` / ``gf_seed`` are walked by ``core.walker``
+(``gf_sym_step``); ``gf_step`` is walked by ``core.walker``
 (``gf_walk``, ``gf_replay``).  Pure numba functions; the validated API is
 ``hy51lib.symplectic``.
 """
@@ -237,10 +237,15 @@ def gf_sym_step(tab, itab, gp, seam, tol, maxit, phi, w):
     P-cell, so a Newton iteration costs only the cubic weights in P; in a blend zone
     the general ``gf_gall`` is used (the same function of (φ, P), blended).
     """
-    if w < seam:
-        d, p0 = eval_packed(tab, itab, w, phi)
-        return d, p0, 0, 0
-    return gf_sym_solve(gp, tol, maxit, phi, w, eval_packed(tab, itab, w, phi)[0])
+    # one evaluation of the table and one return: written with a return for each side
+    # of the seam, the walker inlined two copies of the table's evaluation and walked
+    # 1.25x slower (bench_fastmap.py)
+    d, p0 = eval_packed(tab, itab, w, phi)
+    st = 0
+    it = 0
+    if w >= seam:
+        d, p0, st, it = gf_sym_solve(gp, tol, maxit, phi, w, d)
+    return d, p0, st, it
 
 
 @njit(nogil=True, inline="always")
@@ -523,30 +528,13 @@ def gf_gband_many_k(gp, h, Ps, phis, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def gf_seed(args, phi, w):
-    """The Newton seed of the step from (φ, w) — the table's dω there, whose cell was
-    prefetched — and a prefetch of the cell of G the solve will read (``walker``
-    protocol; ``args`` = (tab, itab, gp, seam)); 0 below the seam, where the step is
-    the plain table's."""
+def gf_step(args, phi, w):
+    """One orbit of the area-preserving map from (φ, w) (``walker`` protocol; ``args`` =
+    (tab, itab, gp, seam)): (φ', w', θ' − θ, status), by ``gf_sym_step``.  Status
+    ``REASON_NEWTON``: the implicit equation has no root (the walk ends at its last
+    state)."""
     tab, itab, gp, seam = args
-    if w < seam:
-        return 0.0
-    d = eval_packed(tab, itab, w, phi)[0]
-    gf_prefetch_g(gp, w + d, phi)
-    return d
-
-
-@njit(cache=True, nogil=True, inline="always")
-def gf_step(args, phi, w, seed):
-    """One orbit of the area-preserving map from (φ, w) (``walker`` protocol): (φ', w',
-    θ' − θ, status); ``seed`` is ``gf_seed``'s.  Status ``REASON_NEWTON``: the implicit
-    equation has no root (the walk ends at its last state)."""
-    tab, itab, gp, seam = args
-    if w < seam:
-        d0, p0 = eval_packed(tab, itab, w, phi)
-        st = 0
-    else:
-        d0, p0, st, it = gf_sym_solve(gp, NEWTON_TOL, NEWTON_MAXIT, phi, w, seed)
+    d0, p0, st, it = gf_sym_step(tab, itab, gp, seam, NEWTON_TOL, NEWTON_MAXIT, phi, w)
     ph1, w1, dth = advance(phi, w, d0, p0)
     return ph1, w1, dth, st
 
@@ -558,9 +546,9 @@ def gf_prefetch(args, phi, w):
     prefetch_cell(tab, itab, w, phi)
 
 
-#: The area-preserving map's walker and reference replay (``walker.make_walker``):
-#: software pipelining across lanes — first every lane's seed (its table cell was
-#: prefetched when the lane's state became known) and a prefetch of its cell of G,
-#: then every lane's solve, whose G rows have arrived meanwhile.
-gf_walk = make_walker(gf_step, gf_prefetch, gf_seed, name="walk_symplectic")
-gf_replay = make_replay(gf_step, gf_seed, name="replay_symplectic")
+#: The area-preserving map's walker and reference replay (``walker.make_walker``).  Only
+#: the table cell of the seed is prefetched: G (0.8 MB for 2006 HY51's paper table)
+#: stays in the cache, and a separate pass over the lanes computing every seed first,
+#: to prefetch G's cell meanwhile, made the walk 1.25x slower (``bench_fastmap.py``).
+gf_walk = make_walker(gf_step, gf_prefetch, name="walk_symplectic")
+gf_replay = make_replay(gf_step, name="replay_symplectic")

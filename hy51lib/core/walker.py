@@ -3,16 +3,14 @@
 A map kind supplies a scalar one-orbit step on the walkers' variables (φ, w), with
 φ = (θ + π w) mod π the free perihelion phase and w = ω_ap / n::
 
-    step(args, phi, w, seed) -> (phi', w', theta' - theta, status)
+    step(args, phi, w) -> (phi', w', theta' - theta, status)
 
 (``args``: the map's arrays and numbers, as one tuple; ``status``: 0, the detector's
 ``REASON_LEFT_TABLE`` when the image lies outside the map, or a failure code >=
 ``detector.FIRST_FAILURE`` of the map's own when the step has no image), and
 optionally::
 
-    prefetch(args, phi, w)  -> None    ask for the memory the step from (φ, w) reads
-    seed(args, phi, w)      -> float   a first pass over all lanes before the steps
-                                       (a Newton seed, say), handed to ``step``
+    prefetch(args, phi, w) -> None    ask for the memory the step from (φ, w) reads
 
 ``make_walker`` binds them at compile time, as ``dop853.make_dop853`` binds a
 right-hand side: they inline into one loop that interleaves independent walks (lanes)
@@ -63,30 +61,21 @@ def _no_prefetch(args, phi, w):
     return None
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _no_seed(args, phi, w):
-    return 0.0
-
-
 def _jit(fn, name):
     """njit a generated function under a unique name, cached across processes."""
     return njit_closure(fn, name)
 
 
-def make_walker(step, prefetch=None, seed=None, name=None):
+def make_walker(step, prefetch=None, name=None):
     """Build the lane walker of one map kind.
 
     Parameters
     ----------
     step : numba-jitted function
-        ``step(args, phi, w, seed) -> (phi1, w1, dth, status)`` (module notes).
+        ``step(args, phi, w) -> (phi1, w1, dth, status)`` (module notes).
     prefetch : numba-jitted function, optional
         ``prefetch(args, phi, w)``: called as soon as a lane's new state is known and
         its walk goes on, for the memory its next step reads first.
-    seed : numba-jitted function, optional
-        ``seed(args, phi, w) -> float``: called for every active lane before any lane
-        steps, its value passed to that lane's step (e.g. a Newton seed read from a
-        table whose cell was prefetched, while it prefetches what the solve reads).
     name : str, optional
         Name of the compiled kernel (default ``walk_<step name>``).
 
@@ -116,8 +105,6 @@ def make_walker(step, prefetch=None, seed=None, name=None):
         it with the first state outside (counted, never evaluated).
     """
     pre = _no_prefetch if prefetch is None else prefetch
-    sd = _no_seed if seed is None else seed
-    has_seed = seed is not None
     base = name or f"walk_{step.__name__}"
 
     def run_lanes(args, wmin, wmax, ph0, w0, max_orbits, band, rate, quiet, n_lanes, keep, snap,
@@ -126,7 +113,8 @@ def make_walker(step, prefetch=None, seed=None, name=None):
         L = min(n_lanes, n)
         # Lane state, LANE_SLOTS per lane in one float and one int array (two base
         # pointers, so that the loop keeps its values in registers):
-        #   lf: φ, ω, detector centre, ω min, ω max, seed, and φ, ω of the last snapshot
+        #   lf: φ, ω, detector centre, ω min, ω max, (unused: eight slots keep the lane
+        #       stride a power of two), and φ, ω of the last snapshot
         #   li: trial (−1: idle), quiet-run onset, orbits run, orbit of the last snapshot
         lf = np.zeros(LANE_SLOTS * L)
         li = np.zeros(LANE_SLOTS * L, dtype=np.int64)
@@ -148,13 +136,7 @@ def make_walker(step, prefetch=None, seed=None, name=None):
             nxt = _start(l, nxt, args, ph0, w0, wmin, wmax, lf, li, lpa, out_i, out_f, snap)
             if li[LANE_SLOTS * l] >= 0:
                 active += 1
-        seeds = np.zeros(L)
         while active > 0:
-            if has_seed:
-                for l_ in range(L):
-                    lb = np.uint64(l_) * _US
-                    if li[lb] >= 0:
-                        seeds[l_] = sd(args, lf[lb], lf[lb + _U1])
             for l_ in range(L):
                 l = np.uint64(l_)
                 lb = l * _US
@@ -163,7 +145,7 @@ def make_walker(step, prefetch=None, seed=None, name=None):
                     continue
                 phi = lf[lb]
                 w = lf[lb + _U1]
-                ph1, w1, dth, st = step(args, phi, w, seeds[l])
+                ph1, w1, dth, st = step(args, phi, w)
                 kk = li[lb + _U2]
                 if st >= FIRST_FAILURE:
                     # no image: the walk ends at its last state, with the step's reason
@@ -254,9 +236,8 @@ def make_walker(step, prefetch=None, seed=None, name=None):
     return _jit(run_lanes, base)
 
 
-def make_replay(step, seed=None, name=None):
-    """The reference walk of one map kind: ``step`` (with its ``seed``, as in
-    ``make_walker``) in a plain loop.
+def make_replay(step, name=None):
+    """The reference walk of one map kind: ``step`` in a plain loop.
 
     Returns
     -------
@@ -266,8 +247,6 @@ def make_replay(step, seed=None, name=None):
         ``ring_ph.size``) in order: φ and ω of each and the rotation θ' − θ to the next.
         Steps are taken whatever their status (callers check the states).
     """
-    sd = _no_seed if seed is None else seed
-
     def replay(args, phi, w, n, ring_ph, ring_w, ring_dth):
         K = ring_ph.size
         m = min(n, K - 1)
@@ -277,7 +256,7 @@ def make_replay(step, seed=None, name=None):
             ring_w[0] = w
             q = 1
         for k in range(n):
-            phi, w, dth, st = step(args, phi, w, sd(args, phi, w))
+            phi, w, dth, st = step(args, phi, w)
             if k + 1 >= n - m:
                 if q > 0:
                     ring_dth[q - 1] = dth

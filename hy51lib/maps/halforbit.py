@@ -586,7 +586,7 @@ def step(smap, theta, omega):
     if not smap.omega_min <= omega <= smap.omega_max:
         raise ValueError(f"omega = {omega} n is outside the table "
                          f"[{smap.omega_min}, {smap.omega_max}] n")
-    ph1, w1, _, st = hg_step(smap.kernel_args, phi_of(reduce_theta(theta), omega), omega, 0.0)
+    ph1, w1, _, st = hg_step(smap.kernel_args, phi_of(reduce_theta(theta), omega), omega)
     if st != 0:
         raise ValueError(f"the step from ({theta}, {omega}) failed: {REASONS[st]}")
     return float(theta_of(ph1, w1)), float(w1)

@@ -95,7 +95,7 @@ from ..core.detector import REASONS as _WALK_REASONS
 from ..core.detector import phi_of
 from ..core.symplectic import (HEADER_G, NEWTON_MAXIT, NEWTON_TOL, REASON_NEWTON, gf_assemble,
                                gf_chol_solve, gf_eval_many, gf_gall_many, gf_gband_many_k,
-                               gf_penalty, gf_replay, gf_seed, gf_step, gf_walk)
+                               gf_penalty, gf_replay, gf_step, gf_walk)
 from .base import FastMap, reduce_theta, theta_of
 from .bspline import KERNEL_VERSION as _WALK_KERNEL
 from .bspline import Table
@@ -424,7 +424,7 @@ def step(smap, theta, omega):
                          f"[{smap.omega_min}, {smap.omega_max}] n")
     args = smap.kernel_args
     ph = phi_of(reduce_theta(theta), omega)
-    ph1, w1, _, st = gf_step(args, ph, omega, gf_seed(args, ph, omega))
+    ph1, w1, _, st = gf_step(args, ph, omega)
     if st != 0:
         raise ValueError(f"the step from ({theta}, {omega}) failed: {REASONS[st]}")
     return float(theta_of(ph1, w1)), float(w1)

@@ -96,7 +96,7 @@ class Rule:
 
 
 _T = ("*seconds*", "*ms_per_orbit*", "*ns_per_orbit*", "*speedup*", "*cost_ratio*",
-      "load_average*", "workers", "grid_resumed_batches", "notebook_seconds")
+      "*load_average*", "workers", "grid_resumed_batches", "notebook_seconds")
 
 #: The policy of every key (module notes); the first matching rule decides.  Keys are
 #: matched with list indices written ``#`` (``convergence.#.rms_n``).

@@ -50,7 +50,7 @@ from .params import DEFAULTS, OTHER_MAPS, Params, Run, validate
 from .stats import bootstrap, cut, quantile, quantile_ci, statistics
 from .table import fidelity, impulse_surface, load_table, ranges
 from .walks import KINDS, census, confirm_by_ode, example_walk, kinds_of, low_end, onsets, \
-    pack, permanence, regular_states, run_walks, walker_ns_per_orbit
+    load_average, pack, permanence, regular_states, run_walks, walker_ns_per_orbit
 
 __all__ = ["Params", "Run", "DEFAULTS", "KINDS", "OTHER_MAPS", "LABELS", "RESULTS", "validate",
            "compute", "run_walks", "pack", "census", "kinds_of", "onsets", "statistics",
@@ -226,6 +226,7 @@ RESULTS = (
     ("ensemble_seconds", lambda s: float(s.ens["seconds"])),
     ("ns_per_orbit_core", lambda s: walker_ns_per_orbit(s.ens)),
     ("ns_per_orbit_core_wall", lambda s: walker_ns_per_orbit(s.ens, wall=True)),
+    ("load_average_1min", lambda s: load_average(s.ens)),
     ("orbits_simulated", lambda s: float(int(s.ens["n_orbits"].sum()))),    # the B-spline map's
     ("orbits_simulated_by_map", lambda s: {k: b["orbits_simulated"] for k, b in s.blocks.items()}),
     ("orbits_simulated_total", lambda s: float(sum(b["orbits_simulated"] for b in s.blocks.values()))),

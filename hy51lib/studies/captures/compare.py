@@ -19,7 +19,7 @@ from . import arbiter, entry, stickiness
 from .stats import captured_by, logrank_binned, statistics
 from .table import area_error, ranges
 from .walks import PER_DECADE, census, example_walk, ode_walks, onsets, permanence, \
-    quiet_walks, regular_states, run_walks, walker_ns_per_orbit
+    load_average, quiet_walks, regular_states, run_walks, walker_ns_per_orbit
 
 __all__ = ["map_block", "other_maps", "ode_arbiter", "ground_truth", "survival_of", "sticky",
            "verdict", "LABEL_RULE", "MIN_N"]
@@ -48,7 +48,8 @@ def map_block(m, walks, rows, p, n_trials, max_orbits, escape=None):
         ``kind``, ``n_trials``, ``max_orbits``, ``statistics``'s keys but the end
         states, ``fraction_captured_by_5e7``, the map's area errors (``area_error_rms`` /
         ``_mean`` at high spin, ``_bulk`` in the chaotic bulk; dimensionless),
-        ``orbits_simulated``, ``ensemble_seconds`` and its walker's ``ns_per_orbit_core``.
+        ``orbits_simulated``, ``ensemble_seconds``, its walker's ``ns_per_orbit_core`` and
+        the machine's ``load_average_1min`` meanwhile.
     """
     st = statistics(walks, rows, escape=escape, n_bootstrap=p.bootstrap)
     out = {"kind": m.kind, "n_trials": n_trials, "max_orbits": float(max_orbits)}
@@ -64,6 +65,7 @@ def map_block(m, walks, rows, p, n_trials, max_orbits, escape=None):
     out["orbits_simulated"] = float(walks["n_orbits"].sum())
     out["ensemble_seconds"] = float(walks["seconds"])
     out["ns_per_orbit_core"] = walker_ns_per_orbit(walks)
+    out["load_average_1min"] = load_average(walks)
     return out
 
 

@@ -21,6 +21,7 @@ of everything that changes its result; walks are checkpointed per group there to
 from __future__ import annotations
 
 import math
+import os
 import time
 from functools import partial
 
@@ -34,7 +35,7 @@ from ...run import ensemble, paths, store
 __all__ = ["KINDS", "NAMED", "LOW_END_SEED", "OCCUPANCY_EDGES", "PER_DECADE", "N_DECADES",
            "pack", "run_walks", "census", "kinds_of", "onsets", "regular_states",
            "confirm_task", "confirm_by_ode", "permanence", "low_end", "example_walk",
-           "walker_ns_per_orbit", "pack_quiet", "quiet_walks", "ode_walks"]
+           "walker_ns_per_orbit", "load_average", "pack_quiet", "quiet_walks", "ode_walks"]
 
 #: The names ``census`` gives end states (``kinds_of``: ``"none"`` when not captured).
 KINDS = ("regular", "switching", "jumping", "chaotic", "low_end")
@@ -101,7 +102,8 @@ def run_walks(m, n, orbits, p, run, name="captures-ensemble"):
     -------
     dict of ndarray
         ``pack``'s arrays (one row per trial) plus ``seconds`` (wall), ``cpu_seconds``
-        (all threads of this process), ``workers``, ``walked_here`` (n,) bool (the
+        (all threads of this process), ``load_average_1min`` (2,) (at its start and
+        end), ``workers``, ``walked_here`` (n,) bool (the
         trials this call walked; the rest came from checkpoints), ``task_seconds`` and
         ``untimed_groups``.
     """
@@ -112,6 +114,7 @@ def run_walks(m, n, orbits, p, run, name="captures-ensemble"):
 
     def walk():
         t0, c0 = time.perf_counter(), time.process_time()
+        load0 = os.getloadavg()[0]
         tm = {}
         res = fastmap.run_ensemble(m, n, orbits, p.master_seed, detector=det, keep=p.keep,
                                    omega_range=tuple(p.omega0_range), executor=run.executor,
@@ -121,6 +124,10 @@ def run_walks(m, n, orbits, p, run, name="captures-ensemble"):
         out = pack(res, p.keep)
         out["seconds"] = time.perf_counter() - t0
         out["cpu_seconds"] = time.process_time() - c0
+        # the machine's 1-min load average at the start and the end, beside the CPU time:
+        # a load above the workers says other work shared the cores (the CPU time of a
+        # thread then grows too, through caches and memory bandwidth)
+        out["load_average_1min"] = np.array([load0, os.getloadavg()[0]])
         out["workers"] = run.n_workers
         # which trials this call walked (the rest came from checkpoints of earlier runs):
         # the walker's speed is this call's CPU time over their orbits only
@@ -145,6 +152,13 @@ def walker_ns_per_orbit(walks, wall=False):
     spent = (float(walks["seconds"]) * int(walks["workers"]) if wall
              else float(walks["cpu_seconds"]))
     return 1e9 * spent / orbits if orbits > 0 else None
+
+
+def load_average(walks):
+    """[start, end] 1-min load average of the machine while the run that made ``walks``
+    walked (``run_walks``); None for caches written before it was recorded."""
+    la = walks.get("load_average_1min")
+    return None if la is None else [float(x) for x in la]
 
 
 # ----------------------------------------------------------------------------- the census

@@ -199,7 +199,11 @@ def gf_gall(gp, P, phi):
 
 @njit(inline="always", nogil=True)
 def gf_quintic01(t):
-    """``gf_quintic`` without the second derivatives (the hot loop's φ weights)."""
+    """``gf_quintic`` without the second derivatives (the hot loop's φ weights).
+
+    A copy, not a call: its first weight is m²·m²·m where ``gf_quintic``'s is m³·m²,
+    and the two roundings differ, so sharing either would move the fitted G (whose
+    normal equations use ``gf_quintic``) or every walk's bits."""
     t2 = t * t
     t3 = t2 * t
     t4 = t3 * t

@@ -195,6 +195,13 @@ def _key(grid, body):
             "grid": grid.key(), "integrator": INTEGRATOR_VERSION, "method": "taylor"}
 
 
+def _check(grid, body):
+    """(grid, body), validated: a ``PublishedGrid`` and a ``Body``."""
+    if not isinstance(grid, PublishedGrid):
+        raise ValueError(f"grid must be a PublishedGrid, got {type(grid).__name__}")
+    return grid, check_body(body)
+
+
 def build(grid=PUBLISHED, body=HY51, *, n_workers=None, executor=None, checkpoint_dir=None,
           progress=True):
     """Tabulate dω and δφ on the published grid by direct integration (no caching).
@@ -214,9 +221,7 @@ def build(grid=PUBLISHED, body=HY51, *, n_workers=None, executor=None, checkpoin
     PublishedTable
     """
     from ..run.ensemble import default_workers, run_tasks
-    if not isinstance(grid, PublishedGrid):
-        raise ValueError(f"grid must be a PublishedGrid, got {type(grid).__name__}")
-    body = check_body(body)
+    grid, body = _check(grid, body)
     p = planar.kernel_params(body)
     phis = grid.phis()
     tasks = [(float(w), phis, p, grid.rtol) for w in grid.omegas()]
@@ -278,9 +283,7 @@ def load_or_build(grid=PUBLISHED, body=HY51, *, cache_dir=None, n_workers=None,
     -------
     PublishedTable
     """
-    if not isinstance(grid, PublishedGrid):
-        raise ValueError(f"grid must be a PublishedGrid, got {type(grid).__name__}")
-    body = check_body(body)
+    grid, body = _check(grid, body)
     t = cache.load_or_build(
         table_path(grid, body, cache_dir), _key(grid, body), _read,
         lambda ck: build(grid, body, n_workers=n_workers, executor=executor, checkpoint_dir=ck,
@@ -310,10 +313,7 @@ class PublishedTable(FastMap):
     """
 
     def __init__(self, grid, body, dw, dphi, info=None, path=None):
-        if not isinstance(grid, PublishedGrid):
-            raise ValueError(f"grid must be a PublishedGrid, got {type(grid).__name__}")
-        self.grid = grid
-        self.body = check_body(body)
+        self.grid, self.body = _check(grid, body)
         shape = (grid.n_omega, grid.n_phi)
         self.dw = np.ascontiguousarray(dw, dtype=np.float64)
         self.dphi = np.ascontiguousarray(dphi, dtype=np.float64)

@@ -211,6 +211,8 @@ def test_the_readme_glance_is_the_rendering_of_the_committed_results(tmp_path):
     assert block == glance.render(root), "README glance is stale: run make report"
     table = text.split(glance.TIMING_START + "\n", 1)[1].split(glance.TIMING_END, 1)[0]
     assert table == glance.render_timings(root), "README timing table is stale: make report"
+    floor = text.split(glance.FLOOR_START + "\n", 1)[1].split(glance.FLOOR_END, 1)[0]
+    assert floor == glance.render_walk_floor(root), "README walk floor is stale: make report"
     # a copy of the project with one result changed renders differently
     for d in ("results", "reference"):
         shutil.copytree(root / d, tmp_path / d)
@@ -221,6 +223,27 @@ def test_the_readme_glance_is_the_rendering_of_the_committed_results(tmp_path):
     f.write_text(json.dumps(doc))
     glance.write_glance(tmp_path)
     assert "(999 orbits)" in (tmp_path / "README.md").read_text(encoding="utf-8")
+
+
+def test_the_walk_floor_is_every_maps_orbits_at_its_recorded_speed(tmp_path):
+    """The README's floor of the captures' walks: sum over the map blocks of orbits x ns
+    per orbit and core, over the run's cores, and the same orbits at the B-spline
+    walker's speed; the load averages are quoted where the run recorded them."""
+    import json
+    from hy51lib.publish import glance
+    (tmp_path / "results" / "paper").mkdir(parents=True)
+    doc = {"_meta": {"cores": 4},
+           "bspline": {"orbits_simulated": 3.6e12, "ns_per_orbit_core": 20.0,
+                       "n_trials": 512, "max_orbits": 2.5e8, "load_average_1min": [2.0, 2.5]},
+           "symplectic": {"orbits_simulated": 1.8e12, "ns_per_orbit_core": 40.0,
+                          "n_trials": 512, "max_orbits": 2.5e8},
+           "ode_walks": {"n_walks": 32}}
+    (tmp_path / "results" / "paper" / "captures.json").write_text(json.dumps(doc))
+    text = glance.render_walk_floor(tmp_path)
+    # (3.6e12 x 20 + 1.8e12 x 40) ns / 4 cores = 36 000 s; at 20 ns: 5.4e12 x 20 / 4 = 27 000 s
+    assert "2 maps through 512 × 2.5e+08 orbits" in text and "5.4e+12 map orbits" in text
+    assert "which is 10.0 h on 4 cores" in text and "still be 7.5 h" in text
+    assert "B-spline map 2.0 → 2.5" in text and "no load average" not in text
 
 
 def test_the_claims_page_is_the_rendering_of_the_committed_results():

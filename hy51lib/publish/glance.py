@@ -18,8 +18,8 @@ from ..run.store import atomic_write_text
 from .report import reference_rows
 from .verdict import NAMES, summary
 
-__all__ = ["render", "render_timings", "compute_time", "write_glance", "START", "END",
-           "TIMING_START", "TIMING_END"]
+__all__ = ["render", "render_timings", "render_walk_floor", "compute_time", "write_glance",
+           "START", "END", "TIMING_START", "TIMING_END", "FLOOR_START", "FLOOR_END"]
 
 START, END = "<!-- glance:start -->", "<!-- glance:end -->"
 
@@ -197,12 +197,14 @@ def render(root=None):
 
 
 def write_glance(root=None, readme=None):
-    """Replace the README's glance by ``render`` and its table of computing times by
-    ``render_timings``; return the README's path."""
+    """Replace the README's glance by ``render``, its table of computing times by
+    ``render_timings`` and the floor of the captures' walks by ``render_walk_floor``;
+    return the README's path."""
     root = Path(root) if root is not None else project_root()
     path = Path(readme) if readme is not None else root / "README.md"
     text = new = path.read_text(encoding="utf-8")
-    for start, end, body in ((START, END, render), (TIMING_START, TIMING_END, render_timings)):
+    for start, end, body in ((START, END, render), (TIMING_START, TIMING_END, render_timings),
+                             (FLOOR_START, FLOOR_END, render_walk_floor)):
         pat = re.compile(re.escape(start) + r"\n.*?" + re.escape(end), re.S)
         if not pat.search(new):
             raise ValueError(f"{path.name} has no {start} … {end} block")
@@ -272,3 +274,44 @@ def render_timings(root=None):
                      f"cores, {m.get('cpu') or '?'} | {str(m.get('date', '—'))[:10]} |")
     lines += ["", f"In all {_duration(total)} of computation behind the committed results."]
     return "\n".join(lines) + "\n"
+
+
+#: The README's floor of the captures' walks, between these markers (``render_walk_floor``).
+FLOOR_START, FLOOR_END = "<!-- walk-floor:start -->", "<!-- walk-floor:end -->"
+
+
+def render_walk_floor(root=None):
+    """The time the captures' map walks take at their recorded speeds, from
+    ``results/paper/captures.json``: each map block's ``orbits_simulated`` at its
+    ``ns_per_orbit_core`` (the ensemble's CPU time over the orbits it walked itself), on
+    the run's cores, with the machine's load average while it walked where recorded."""
+    root = Path(root) if root is not None else project_root()
+    cap = load_results("captures", "paper", root)
+    if cap is None:
+        return "- The captures section has no paper run yet.\n"
+    blocks = {k: v for k, v in cap.items() if isinstance(v, dict)
+              and v.get("orbits_simulated") is not None and v.get("ns_per_orbit_core")}
+    cores = int(cap.get("_meta", {}).get("cores") or 1)
+    orbits = sum(b["orbits_simulated"] for b in blocks.values())
+    spent = sum(b["orbits_simulated"] * b["ns_per_orbit_core"] * 1e-9 for b in blocks.values())
+    speeds = ", ".join(f"{NAMES.get(k, k)} {b['ns_per_orbit_core']:.0f}" for k, b in blocks.items())
+    loads = [f"{NAMES.get(k, k)} {b['load_average_1min'][0]:.1f} → {b['load_average_1min'][1]:.1f}"
+             for k, b in blocks.items() if b.get("load_average_1min")]
+    load = (f"; the machine's 1-min load average at the start and end of each: {', '.join(loads)}"
+            if loads else "; that run recorded no load average, so other work on the shared "
+            "machine may be in these figures (`make bench` times the walkers against one "
+            "another on the same starts)")
+    trials = {(int(b["n_trials"]), float(b["max_orbits"])) for b in blocks.values()}
+    per = " and ".join(f"{n} × {_e(m)}" for n, m in sorted(trials))
+    line = (f"- The captures section walks {len(blocks)} maps through {per} orbits each. That "
+            f"came to {_e(orbits)} map orbits (the maps' `orbits_simulated` in "
+            f"`results/paper/captures.json`: {', '.join(f'`{k}`' for k in blocks)}), which is "
+            f"{_duration(spent / cores)} on {cores} cores at the walkers' recorded speeds "
+            f"({speeds} ns per orbit and core: each ensemble's CPU time over the orbits it "
+            f"walked itself, or over all its orbits where its cache predates that "
+            f"record{load}).")
+    if "bspline" in blocks:
+        fast = orbits * blocks["bspline"]["ns_per_orbit_core"] * 1e-9 / cores
+        line += (f" It would still be {_duration(fast)} if every map ran at the B-spline "
+                 f"walker's speed.")
+    return line + "\n"

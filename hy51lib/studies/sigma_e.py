@@ -139,7 +139,7 @@ def validate(params):
     params : dict
         Any subset of ``DEFAULTS`` (missing entries take the paper's values); the body
         as ``body.body_from_params`` reads it (``name``, ``e``, ``period_days``,
-        ``sigma``, ``a_au``): the fine scans and the ``hy51_*`` statistics are through it.
+        ``sigma``, ``a_au``): the fine scans and the ``body_*`` statistics are through it.
 
     Returns
     -------
@@ -274,8 +274,8 @@ def _grid(s):
 
 def _scan_key(s):
     p = s.p
-    return dict(s.key, what="hy51-scans", e_hy=s.body.e, sigma_hy=s.body.sigma, n_scan=p["n_scan"],
-                bisect_tol=p["bisect_tol"], bisect_tol_e=p["bisect_tol_e"],
+    return dict(s.key, what="body-scans", e_body=s.body.e, sigma_body=s.body.sigma,
+                n_scan=p["n_scan"], bisect_tol=p["bisect_tol"], bisect_tol_e=p["bisect_tol_e"],
                 width_level=p["width_level"], check_rtol=p["check_rtol"],
                 check_seed=p["check_seed"])
 
@@ -351,7 +351,7 @@ def _scans(s):
                                        np.linspace(p["e_range"][0], p["e_range"][1],
                                                    p["n_scan"]), p["bisect_tol_e"]).items():
             out["e_" + name] = x
-        out["c_hy51"] = np.array(gali.gali2_count(
+        out["c_body"] = np.array(gali.gali2_count(
             p["theta0"], p["omega0"], s.body, p["max_orbits"], p["threshold"], phi=s.phi,
             rtol=p["rtol"], atol=p["atol"], **gali_options(p))[0])
         out["seconds"] = np.array(time.perf_counter() - t0)
@@ -547,8 +547,8 @@ def compute(params, *, timer=None):
         "sigma_crit_at_check_rtol": _finite_or_nan(checks[0]),
         "sigma_crit_at_check_seed": _finite_or_nan(checks[1]),
         "sigma_crit_spread": float(np.ptp(all_crit)) if all_crit.size else math.nan,
-        "body_count": int(scan["c_hy51"]),
-        "body_stable": bool(int(scan["c_hy51"]) >= mo),
+        "body_count": int(scan["c_body"]),
+        "body_stable": bool(int(scan["c_body"]) >= mo),
         "body_margin_sigma": sigma_crit - s.body.sigma,
         "width_level_orbits": int(p["width_level"]),
         "sigma_below_width_level": sigma_low,

@@ -225,25 +225,37 @@ def test_the_readme_glance_is_the_rendering_of_the_committed_results(tmp_path):
     assert "(999 orbits)" in (tmp_path / "README.md").read_text(encoding="utf-8")
 
 
-def test_the_walk_floor_is_every_maps_orbits_at_its_recorded_speed(tmp_path):
-    """The README's floor of the captures' walks: sum over the map blocks of orbits x ns
-    per orbit and core, over the run's cores, and the same orbits at the B-spline
-    walker's speed; the load averages are quoted where the run recorded them."""
+def _floor(tmp_path, doc):
     import json
     from hy51lib.publish import glance
-    (tmp_path / "results" / "paper").mkdir(parents=True)
-    doc = {"_meta": {"cores": 4},
-           "bspline": {"orbits_simulated": 3.6e12, "ns_per_orbit_core": 20.0,
-                       "n_trials": 512, "max_orbits": 2.5e8, "load_average_1min": [2.0, 2.5]},
-           "symplectic": {"orbits_simulated": 1.8e12, "ns_per_orbit_core": 40.0,
-                          "n_trials": 512, "max_orbits": 2.5e8},
-           "ode_walks": {"n_walks": 32}}
+    (tmp_path / "results" / "paper").mkdir(parents=True, exist_ok=True)
     (tmp_path / "results" / "paper" / "captures.json").write_text(json.dumps(doc))
-    text = glance.render_walk_floor(tmp_path)
-    # (3.6e12 x 20 + 1.8e12 x 40) ns / 4 cores = 36 000 s; at 20 ns: 5.4e12 x 20 / 4 = 27 000 s
-    assert "2 maps through 512 × 2.5e+08 orbits" in text and "5.4e+12 map orbits" in text
-    assert "which is 10.0 h on 4 cores" in text and "still be 7.5 h" in text
-    assert "B-spline map 2.0 → 2.5" in text and "no load average" not in text
+    return " ".join(glance.render_walk_floor(tmp_path).split())     # unwrapped
+
+
+def test_the_walk_floor_is_every_maps_orbits_at_its_recorded_speed(tmp_path):
+    """The README's floor of the captures' walks: the sum over the map blocks of orbits
+    x ns per orbit and core, over the run's cores, and the same orbits at the B-spline
+    walker's speed; each block's load average is quoted, or said to be missing; a map
+    without a speed is named and left out of the time; no run, no numbers."""
+    block = dict(n_trials=512, max_orbits=2.5e8)
+    doc = {"_meta": {"cores": 4}, "ode_walks": {"n_walks": 32, "orbits_simulated": 1e9},
+           "bspline": {"kind": "bspline", "orbits_simulated": 1.0e11, "ns_per_orbit_core": 36.0,
+                       "load_average_1min": [2.0, 2.5], **block},
+           "symplectic": {"kind": "symplectic", "orbits_simulated": 8.0e10,
+                          "ns_per_orbit_core": 54.0, **block}}
+    text = _floor(tmp_path, doc)
+    # (1e11 x 36 + 8e10 x 54) ns / 4 cores = 1980 s; at 36 ns: 1.8e11 x 36 / 4 = 1620 s
+    assert "walks 2 maps through 512 × 2.5e+08 orbits each" in text
+    assert "1.8e+11 map orbits" in text and "`bspline`, `symplectic`)" in text
+    assert "which is 33.0 min on 4 cores" in text and "still be 27.0 min" in text
+    assert "B-spline map 2.0 → 2.5, area-preserving map none recorded" in text
+    # the B-spline ensemble resumed wholly from checkpoints: no speed, no time
+    doc["bspline"]["ns_per_orbit_core"] = None
+    text = _floor(tmp_path, doc)
+    assert "which is 18.0 min on 4 cores" in text and "still be" not in text
+    assert "B-spline map: no speed recorded" in text
+    assert "no paper run" in _floor(tmp_path, {"_meta": {"cores": 2}})
 
 
 def test_the_claims_page_is_the_rendering_of_the_committed_results():

@@ -243,7 +243,7 @@ def gf_sym_step(tab, itab, gp, seam, tol, maxit, phi, w):
     """
     # one evaluation of the table and one return: written with a return for each side
     # of the seam, the walker inlined two copies of the table's evaluation and walked
-    # 1.25x slower (bench_fastmap.py)
+    # 1.25-1.3x slower (measured once, 8 lanes, bench_fastmap.py's starts)
     d, p0 = eval_packed(tab, itab, w, phi)
     st = 0
     it = 0
@@ -553,6 +553,7 @@ def gf_prefetch(args, phi, w):
 #: The area-preserving map's walker and reference replay (``walker.make_walker``).  Only
 #: the table cell of the seed is prefetched: G (0.8 MB for 2006 HY51's paper table)
 #: stays in the cache, and a separate pass over the lanes computing every seed first,
-#: to prefetch G's cell meanwhile, made the walk 1.25x slower (``bench_fastmap.py``).
+#: to prefetch G's cell meanwhile, made the walk 1.25-1.3x slower (measured once, 8
+#: lanes, ``bench_fastmap.py``'s starts).
 gf_walk = make_walker(gf_step, gf_prefetch, name="walk_symplectic")
 gf_replay = make_replay(gf_step, name="replay_symplectic")

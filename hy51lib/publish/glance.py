@@ -10,6 +10,7 @@ committed results, so no number of the glance can go stale.
 from __future__ import annotations
 
 import re
+import textwrap
 from pathlib import Path
 
 from ..run.outputs import load_results
@@ -280,38 +281,55 @@ def render_timings(root=None):
 FLOOR_START, FLOOR_END = "<!-- walk-floor:start -->", "<!-- walk-floor:end -->"
 
 
+def _plural(n, word):
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
 def render_walk_floor(root=None):
     """The time the captures' map walks take at their recorded speeds, from
-    ``results/paper/captures.json``: each map block's ``orbits_simulated`` at its
-    ``ns_per_orbit_core`` (the ensemble's CPU time over the orbits it walked itself), on
-    the run's cores, with the machine's load average while it walked where recorded."""
+    ``results/paper/captures.json``: each map block's (an entry with a ``kind``)
+    ``orbits_simulated`` at its ``ns_per_orbit_core`` (the ensemble's CPU time over the
+    orbits it walked itself), on the run's cores, with the machine's load average at the
+    start and end of each ensemble where recorded.  A map without a recorded speed (a
+    run resumed wholly from checkpoints) is named, and its orbits are left out of the
+    time."""
     root = Path(root) if root is not None else project_root()
     cap = load_results("captures", "paper", root)
-    if cap is None:
-        return "- The captures section has no paper run yet.\n"
-    blocks = {k: v for k, v in cap.items() if isinstance(v, dict)
-              and v.get("orbits_simulated") is not None and v.get("ns_per_orbit_core")}
+    blocks = {} if cap is None else {k: v for k, v in cap.items() if isinstance(v, dict)
+                                     and "kind" in v and v.get("orbits_simulated") is not None}
+    if not blocks:
+        return "- The captures section has no paper run with map blocks yet.\n"
     cores = int(cap.get("_meta", {}).get("cores") or 1)
+    timed = {k: b for k, b in blocks.items() if b.get("ns_per_orbit_core")}
     orbits = sum(b["orbits_simulated"] for b in blocks.values())
-    spent = sum(b["orbits_simulated"] * b["ns_per_orbit_core"] * 1e-9 for b in blocks.values())
-    speeds = ", ".join(f"{NAMES.get(k, k)} {b['ns_per_orbit_core']:.0f}" for k, b in blocks.items())
-    loads = [f"{NAMES.get(k, k)} {b['load_average_1min'][0]:.1f} → {b['load_average_1min'][1]:.1f}"
-             for k, b in blocks.items() if b.get("load_average_1min")]
-    load = (f"; the machine's 1-min load average at the start and end of each: {', '.join(loads)}"
-            if loads else "; that run recorded no load average, so other work on the shared "
-            "machine may be in these figures (`make bench` times the walkers against one "
-            "another on the same starts)")
-    trials = {(int(b["n_trials"]), float(b["max_orbits"])) for b in blocks.values()}
-    per = " and ".join(f"{n} × {_e(m)}" for n, m in sorted(trials))
-    line = (f"- The captures section walks {len(blocks)} maps through {per} orbits each. That "
-            f"came to {_e(orbits)} map orbits (the maps' `orbits_simulated` in "
-            f"`results/paper/captures.json`: {', '.join(f'`{k}`' for k in blocks)}), which is "
-            f"{_duration(spent / cores)} on {cores} cores at the walkers' recorded speeds "
-            f"({speeds} ns per orbit and core: each ensemble's CPU time over the orbits it "
-            f"walked itself, or over all its orbits where its cache predates that "
-            f"record{load}).")
-    if "bspline" in blocks:
-        fast = orbits * blocks["bspline"]["ns_per_orbit_core"] * 1e-9 / cores
-        line += (f" It would still be {_duration(fast)} if every map ran at the B-spline "
+    spent = sum(b["orbits_simulated"] * b["ns_per_orbit_core"] * 1e-9 for b in timed.values())
+    name = {k: NAMES.get(k, f"{k} map") for k in blocks}
+    speeds = ", ".join(f"{name[k]} {b['ns_per_orbit_core']:.0f}" for k, b in timed.items())
+    loads = ", ".join(
+        f"{name[k]} " + (f"{b['load_average_1min'][0]:.1f} → {b['load_average_1min'][1]:.1f}"
+                         if b.get("load_average_1min") else "none recorded")
+        for k, b in timed.items())
+    trials = sorted({(int(b["n_trials"]), float(b["max_orbits"])) for b in blocks.values()
+                     if b.get("n_trials") is not None and b.get("max_orbits") is not None})
+    per = " and ".join(f"{n} × {_e(m)}" for n, m in trials)
+    text = (f"The captures section walks {_plural(len(blocks), 'map')}"
+            + (f" through {per} orbits each" if per else "")
+            + f". That came to {_e(orbits)} map orbits (the maps' `orbits_simulated` in "
+            f"`results/paper/captures.json`: {', '.join(f'`{k}`' for k in blocks)})")
+    if timed:
+        text += (f", which is {_duration(spent / cores)} on {_plural(cores, 'core')} at the "
+                 f"walkers' recorded speeds ({speeds} ns per orbit and core: each ensemble's "
+                 f"CPU time over the orbits it walked itself, or over all its orbits where "
+                 f"its cache predates that record; the machine's 1-min load "
+                 f"average at its start and end: {loads})")
+    untimed = [name[k] for k in blocks if k not in timed]
+    if untimed:
+        text += (f"; {', '.join(untimed)}: no speed recorded (walked wholly from "
+                 f"checkpoints), not in that time")
+    text += "."
+    if "bspline" in timed:
+        fast = orbits * timed["bspline"]["ns_per_orbit_core"] * 1e-9 / cores
+        text += (f" It would still be {_duration(fast)} if every map ran at the B-spline "
                  f"walker's speed.")
-    return line + "\n"
+    return textwrap.fill(text, width=90, initial_indent="- ", subsequent_indent="  ",
+                         break_on_hyphens=False) + "\n"

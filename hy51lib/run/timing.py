@@ -1,8 +1,20 @@
-"""Fair timings in one process: a kernel and its peers, interleaved, best of rounds."""
+"""Fair timings in one process (a kernel and its peers, interleaved, best of rounds) and
+the machine's load beside a timing."""
 import math
+import os
 import time
 
-__all__ = ["best_of_interleaved"]
+__all__ = ["best_of_interleaved", "load_average_1min"]
+
+
+def load_average_1min() -> float:
+    """The machine's 1-min load average (runnable processes), recorded beside a timing:
+    above the number of workers, other work shared the cores.  NaN where the system has
+    none (``os.getloadavg`` is Unix only)."""
+    try:
+        return float(os.getloadavg()[0])
+    except (AttributeError, OSError):
+        return math.nan
 
 
 def best_of_interleaved(fns, repeat=7, clock=time.perf_counter):

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 import numbers
-import os
 import time
 
 import numpy as np
@@ -34,7 +33,7 @@ from .. import HY51, gali, planar
 from ..body import body_from_params, body_params
 from .._validate import (with_defaults, check_choice, check_int, check_n_orbits, check_real, check_seed,
                          check_start, check_tol)
-from ..run import ensemble, paths, store
+from ..run import ensemble, paths, store, timing
 
 __all__ = ["SECTION", "DEFAULTS", "GALI_METHODS", "validate", "gali_options", "compute",
            "first_below", "window_count"]
@@ -572,7 +571,7 @@ def compute(params, *, timer=None):
         "boundary_e_kind": [KIND_NAMES[int(k)] for k in bnd["e_kind"]],
         "stable_fraction": float(np.mean(count >= mo)),
         **cost,
-        "load_average_1min": os.getloadavg()[0],
+        "load_average_1min": timing.load_average_1min(),
         "wall_seconds": float(grid["seconds"] + scan["seconds"] + bnd["seconds"]),
         "wall_seconds_grid": float(grid["seconds"]),
         # the grid's compute summed over its batches, in whichever run each was done

@@ -4,6 +4,8 @@ import dataclasses
 import re
 import math
 
+import os
+
 import numpy as np
 import pytest
 
@@ -403,6 +405,12 @@ def test_a_resumed_ensemble_times_only_the_trials_it_walked(tmp_path, toy_table)
     assert ns == pytest.approx(1e9 * float(again["cpu_seconds"]) / again["n_orbits"][2:4].sum())
     old = {k: v for k, v in again.items() if k != "walked_here"}   # a cache from before
     assert study.walker_ns_per_orbit(old) < ns
+    # beside its CPU time, the machine's load at the start and end of the walks that ran
+    # (runnable processes: >= 0 on a Unix machine); none from a cache written before
+    la = study.load_average(again)
+    assert la == [float(x) for x in again["load_average_1min"]] and len(la) == 2
+    assert all(x >= 0.0 for x in la)
+    assert study.load_average({k: v for k, v in again.items() if k != "load_average_1min"}) is None
 
 
 def test_the_verdict_labels_by_its_stated_rule():

@@ -54,7 +54,8 @@ from .walks import KINDS, census, confirm_by_ode, example_walk, kinds_of, low_en
 
 __all__ = ["Params", "Run", "DEFAULTS", "KINDS", "OTHER_MAPS", "LABELS", "RESULTS", "validate",
            "compute", "run_walks", "pack", "census", "kinds_of", "onsets", "statistics",
-           "quantile", "quantile_ci", "bootstrap", "cut", "walker_ns_per_orbit", "verdict"]
+           "quantile", "quantile_ci", "bootstrap", "cut", "walker_ns_per_orbit", "load_average",
+           "verdict"]
 
 #: Errors of the table kept from its fidelity test (n, rad; ``fidelity_stats``).
 _FIDELITY = ("rms_n", "max_n", "rms_high_n", "max_high_n", "rms_dw_n", "relative_rms",

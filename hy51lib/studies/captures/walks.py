@@ -21,7 +21,6 @@ of everything that changes its result; walks are checkpointed per group there to
 from __future__ import annotations
 
 import math
-import os
 import time
 from functools import partial
 
@@ -30,7 +29,7 @@ import numpy as np
 from ... import classify, fastmap, planar
 from ...core.dop853 import INTEGRATOR_VERSION
 from ...maps.ode import OdeMap
-from ...run import ensemble, paths, store
+from ...run import ensemble, paths, store, timing
 
 __all__ = ["KINDS", "NAMED", "LOW_END_SEED", "OCCUPANCY_EDGES", "PER_DECADE", "N_DECADES",
            "pack", "run_walks", "census", "kinds_of", "onsets", "regular_states",
@@ -114,7 +113,7 @@ def run_walks(m, n, orbits, p, run, name="captures-ensemble"):
 
     def walk():
         t0, c0 = time.perf_counter(), time.process_time()
-        load0 = os.getloadavg()[0]
+        load0 = timing.load_average_1min()
         tm = {}
         res = fastmap.run_ensemble(m, n, orbits, p.master_seed, detector=det, keep=p.keep,
                                    omega_range=tuple(p.omega0_range), executor=run.executor,
@@ -127,7 +126,7 @@ def run_walks(m, n, orbits, p, run, name="captures-ensemble"):
         # the machine's 1-min load average at the start and the end, beside the CPU time:
         # a load above the workers says other work shared the cores (the CPU time of a
         # thread then grows too, through caches and memory bandwidth)
-        out["load_average_1min"] = np.array([load0, os.getloadavg()[0]])
+        out["load_average_1min"] = np.array([load0, timing.load_average_1min()])
         out["workers"] = run.n_workers
         # which trials this call walked (the rest came from checkpoints of earlier runs):
         # the walker's speed is this call's CPU time over their orbits only

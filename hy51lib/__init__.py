@@ -9,13 +9,14 @@ Layers, each importing only the ones below it (``tests/test_layers.py``):
   ``kepler``, ``dop853``, ``taylor``, ``taylor_tangent``, the right-hand sides and their
   integrators (``planar``, ``tangent``, ``euler3d``), the fast maps' one walker
   (``walker``, ``detector``) and their steps (``bspline``, ``symplectic``,
-  ``published``, ``ode``), ``track``.
+  ``halforbit``, ``published``, ``ode``), ``track``.
 * ``body``, ``_validate``, ``bisect``: parameters, the one set of input checks, the one
   bisection.
 * ``run/``: how work runs: ``store`` (hashes, atomic caches), ``ensemble`` (seeds,
   executors, checkpoints), ``paths`` (the folders), ``outputs`` (results and figures).
 * the validated public API: ``planar``, ``euler3d``, ``gali``, ``maps/`` (the fast maps:
-  ``grid``, ``bspline``, ``symplectic``, ``published``, ``ode``, ``diagnostics``, ``cache``;
+  ``grid``, ``bspline``, ``symplectic``, ``halforbit``, ``published``, ``ode``,
+  ``diagnostics``, ``cache``;
   ``maps.load(kind, body, mode)``), ``fastmap`` (walks, ensembles, the capture
   detector), ``islands``, ``catalogue``, ``classify``, ``direct``, returning result
   dataclasses.

@@ -11,6 +11,6 @@ partner in ``hy51lib.maps``: ``bspline`` (B-spline weights, prefilter, packed
 evaluation), ``symplectic`` (the mixed-variable generating function G and its
 Chebyshev solve), ``halforbit`` (the half-orbit generating function g, two solves per
 orbit), ``published`` (FITPACK evaluation) and ``ode`` (the equation of motion, one
-orbit per step); ``track`` (island tracking), ``_llvm`` (the prefetch intrinsic).  Modules here
-import only each other.
+orbit per step); ``track`` (island tracking), ``_llvm`` (the prefetch intrinsic).
+Modules here import only each other.
 """

@@ -221,7 +221,6 @@ def make_walker(step, prefetch=None, name=None):
             if w0[tr] >= wmin and w0[tr] <= wmax:
                 lf[b], lf[b + 1], lf[b + 2], lf[b + 3], lf[b + 4] = (ph0[tr], w0[tr], w0[tr],
                                                                      w0[tr], w0[tr])
-                lf[b + 5] = 0.0
                 lf[b + 6], lf[b + 7] = ph0[tr], w0[tr]
                 li[b], li[b + 1], li[b + 2], li[b + 3] = tr, 0, 0, 0
                 lpa[2 * l] = ph0[tr]

@@ -17,7 +17,7 @@ from ..run.outputs import load_results
 from ..run.paths import project_root
 from ..run.store import atomic_write_text
 from .report import reference_rows
-from .verdict import NAMES, summary
+from .verdict import NAMES, map_name, summary
 
 __all__ = ["render", "render_timings", "render_walk_floor", "compute_time", "write_glance",
            "START", "END", "TIMING_START", "TIMING_END", "FLOOR_START", "FLOOR_END"]
@@ -303,7 +303,7 @@ def render_walk_floor(root=None):
     timed = {k: b for k, b in blocks.items() if b.get("ns_per_orbit_core")}
     orbits = sum(b["orbits_simulated"] for b in blocks.values())
     spent = sum(b["orbits_simulated"] * b["ns_per_orbit_core"] * 1e-9 for b in timed.values())
-    name = {k: NAMES.get(k, f"{k} map") for k in blocks}
+    name = {k: map_name(k) for k in blocks}
     speeds = ", ".join(f"{name[k]} {b['ns_per_orbit_core']:.0f}" for k, b in timed.items())
     loads = ", ".join(
         f"{name[k]} " + (f"{b['load_average_1min'][0]:.1f} → {b['load_average_1min'][1]:.1f}"

@@ -17,11 +17,16 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["NAMES", "summary", "render", "map_sentence"]
+__all__ = ["NAMES", "map_name", "summary", "render", "map_sentence"]
 
 #: How the text names each map kind.
 NAMES = {"bspline": "B-spline map", "symplectic": "area-preserving map",
          "published": "authors' map", "halforbit": "half-orbit map"}
+
+
+def map_name(kind):
+    """How the text names a map kind (``NAMES``; another kind: "<kind> map")."""
+    return NAMES.get(kind, f"{kind} map")
 
 
 def _pct(x):
@@ -34,7 +39,7 @@ def _is_data(R):
 
 def map_sentence(kind, v, split_n=None):
     """One map's entry of the verdict (``compare.verdict``) as a sentence."""
-    name = NAMES.get(kind, f"{kind} map")
+    name = map_name(kind)
     if not v["n"]:
         return f"The {name} captured none of its walks."
     side = ""
